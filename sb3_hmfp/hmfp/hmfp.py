@@ -1,0 +1,443 @@
+"""HMFP: one actor trained by PPO's clipped surrogate and by DDPG's deterministic policy gradient."""
+
+import pathlib
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer, RolloutBuffer
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ConvertCallback
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import load_from_zip_file
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import FloatSchedule, polyak_update, update_learning_rate
+from torch.nn import functional as F
+
+from sb3_hmfp.hmfp.policies import MU_BOUNDS, CnnPolicy, HMFPPolicy, MlpPolicy, MultiInputPolicy
+
+SelfHMFP = TypeVar("SelfHMFP", bound="HMFP")
+
+
+class ReplayBufferFeeder(BaseCallback):
+    """
+    Paper step 4: puts every transition that PPO collects into the replay buffer too.
+
+    It runs first at every environment step of ``collect_rollouts``, where the locals still hold the
+    environment's raw reward (PPO adds its timeout bootstrap only afterwards) and the action that was
+    actually applied (``clipped_actions``). Storage is SB3's own ``OffPolicyAlgorithm._store_transition``:
+    terminal observation as s' when an episode ends, truncation kept apart from termination
+    (``TimeLimit.truncated`` -> the buffer's ``timeouts``), unnormalised observations and rewards
+    under ``VecNormalize``, the action rescaled to [-1, 1].
+    """
+
+    model: "HMFP"
+
+    def _on_step(self) -> bool:
+        self.model._store_rollout_transition(
+            self.locals["clipped_actions"], self.locals["new_obs"], self.locals["rewards"], self.locals["dones"], self.locals["infos"]
+        )
+        return True
+
+
+class HMFP(PPO):
+    """
+    Hybrid Model-Free Policy (HMFP): PPO and DDPG training one actor.
+
+    Paper: "Environment Interaction of a Bipedal Robot using Model-Free Control Framework Hybrid
+    off-Policy and on-Policy Reinforcement Learning Algorithm". Every rollout collected by the
+    stochastic Gaussian policy is used twice: for PPO's clipped-surrogate epochs (steps 5-6), and,
+    through a replay buffer, for ``n_off_policy_updates`` DDPG updates (steps 7-12) in which a Q-critic
+    is regressed to r + gamma (1 - d) Q_targ(s', mu_targ(s')) and the *same* actor's mean mu_theta(s)
+    ascends Q(s, mu_theta(s)). TD3's twin critics, target smoothing and delayed actor updates are options.
+
+    :param policy: The policy model to use (MlpPolicy, CnnPolicy, MultiInputPolicy, ...)
+    :param env: The environment to learn from (if registered in Gym, can be str); needs a ``Box`` action space
+    :param learning_rate: PPO's learning rate (actor and value head), a float or a schedule of the
+        remaining progress (1 -> 0). The paper's actor learning rate.
+    :param n_steps: Number of steps to run for each environment per rollout (per update)
+    :param batch_size: PPO minibatch size
+    :param n_epochs: Number of PPO epochs per rollout
+    :param gamma: Discount factor (PPO's GAE and the Q target)
+    :param gae_lambda: GAE bias/variance trade-off
+    :param clip_range: PPO clipping parameter epsilon, a float or a schedule
+    :param clip_range_vf: Clipping of the value function (None: no clipping), a float or a schedule
+    :param normalize_advantage: Whether to normalise PPO's advantages
+    :param ent_coef: Entropy coefficient of the PPO loss
+    :param vf_coef: Value-function coefficient of the PPO loss
+    :param max_grad_norm: Maximum gradient norm of the PPO step
+    :param use_sde: Whether to use generalised State Dependent Exploration (gSDE)
+    :param sde_sample_freq: Sample a new gSDE noise matrix every n steps (-1: only at rollout start)
+    :param rollout_buffer_class: Rollout buffer class (None: chosen from the observation space)
+    :param rollout_buffer_kwargs: Keyword arguments for the rollout buffer
+    :param target_kl: Stop PPO's epochs early when the approximate KL exceeds this (None: no limit)
+    :param critic_learning_rate: Learning rate of the Q-critic(s), a float or a schedule (paper: 2e-3)
+    :param actor_learning_rate: Learning rate of the off-policy actor step (its own Adam), a float or a
+        schedule; None uses ``learning_rate``
+    :param buffer_size: Replay buffer capacity, in transitions
+    :param learning_starts: Off-policy updates start once the replay buffer holds this many transitions
+    :param off_policy_batch_size: Minibatch size of each off-policy update
+    :param tau: Polyak coefficient of the target networks (targ <- (1 - tau) targ + tau online)
+    :param n_off_policy_updates: Number of off-policy (DDPG) updates after each PPO update; 0 is plain PPO
+    :param off_policy_actor_weight: Weight of the off-policy actor loss -Q(s, mu_theta(s)); 0 trains the
+        critic but leaves the actor to PPO
+    :param mu_bound: How mu_theta(s) is kept inside the action bounds for the Q-gradient: ``"clip"``
+        (clamp; the gradient passes except where it would push an out-of-bounds mean further out),
+        ``"tanh"`` (squash) or ``"none"``
+    :param n_critics: Number of Q-networks (1: DDPG; 2: TD3's clipped double-Q)
+    :param policy_delay: The actor and the targets are updated once every ``policy_delay`` critic updates
+    :param target_policy_noise: Std of the Gaussian noise added to the target action (TD3 smoothing),
+        in the [-1, 1] action scale; 0 is DDPG
+    :param target_noise_clip: Limit of the absolute value of the target policy noise
+    :param off_policy_max_grad_norm: Gradient-norm clipping of the off-policy critic and actor steps
+        (None: no clipping, as DDPG)
+    :param replay_buffer_class: Replay buffer class (None: ``ReplayBuffer``, ``DictReplayBuffer`` for Dict
+        observations)
+    :param replay_buffer_kwargs: Keyword arguments for the replay buffer
+    :param stats_window_size: Window size for the rollout logging (number of episodes to average)
+    :param tensorboard_log: The log location for tensorboard (None: no logging)
+    :param policy_kwargs: Additional arguments for the policy on creation, e.g.
+        ``net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[400, 300])``
+    :param verbose: 0 no output, 1 info messages (such as device or wrappers used), 2 debug messages
+    :param seed: Seed for the pseudo random generators
+    :param device: Device (cpu, cuda, ...) on which the code should be run ("auto": GPU if possible)
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: HMFPPolicy
+    replay_buffer: ReplayBuffer
+
+    def __init__(
+        self,
+        policy: str | type[HMFPPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-3,
+        n_steps: int = 2048,
+        batch_size: int = 64,
+        n_epochs: int = 10,
+        gamma: float = 0.99,
+        gae_lambda: float = 0.95,
+        clip_range: float | Schedule = 0.2,
+        clip_range_vf: None | float | Schedule = None,
+        normalize_advantage: bool = True,
+        ent_coef: float = 0.0,
+        vf_coef: float = 0.5,
+        max_grad_norm: float = 0.5,
+        use_sde: bool = False,
+        sde_sample_freq: int = -1,
+        rollout_buffer_class: type[RolloutBuffer] | None = None,
+        rollout_buffer_kwargs: dict[str, Any] | None = None,
+        target_kl: float | None = None,
+        critic_learning_rate: float | Schedule = 2e-3,
+        actor_learning_rate: float | Schedule | None = None,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 1000,
+        off_policy_batch_size: int = 64,
+        tau: float = 0.005,
+        n_off_policy_updates: int = 64,
+        off_policy_actor_weight: float = 1.0,
+        mu_bound: str = "clip",
+        n_critics: int = 1,
+        policy_delay: int = 1,
+        target_policy_noise: float = 0.0,
+        target_noise_clip: float = 0.5,
+        off_policy_max_grad_norm: float | None = None,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        _check_hyperparameters(locals())
+        policy_kwargs = dict(policy_kwargs or {})
+        if policy_kwargs.setdefault("n_critics", n_critics) != n_critics:
+            raise ValueError(
+                f"n_critics is given twice with different values: n_critics={n_critics}, "
+                f"policy_kwargs['n_critics']={policy_kwargs['n_critics']}"
+            )
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            n_steps=n_steps,
+            batch_size=batch_size,
+            n_epochs=n_epochs,
+            gamma=gamma,
+            gae_lambda=gae_lambda,
+            clip_range=clip_range,
+            clip_range_vf=clip_range_vf,
+            normalize_advantage=normalize_advantage,
+            ent_coef=ent_coef,
+            vf_coef=vf_coef,
+            max_grad_norm=max_grad_norm,
+            use_sde=use_sde,
+            sde_sample_freq=sde_sample_freq,
+            rollout_buffer_class=rollout_buffer_class,
+            rollout_buffer_kwargs=rollout_buffer_kwargs,
+            target_kl=target_kl,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            _init_setup_model=False,
+        )
+        if not isinstance(self.action_space, spaces.Box):
+            raise ValueError(
+                f"HMFP needs a continuous Box action space (its Q-critic and deterministic actor work on "
+                f"real-valued actions), but the environment's action space is {self.action_space}"
+            )
+        self.critic_learning_rate = critic_learning_rate
+        self.actor_learning_rate = actor_learning_rate
+        self.buffer_size = buffer_size
+        self.learning_starts = learning_starts
+        self.off_policy_batch_size = off_policy_batch_size
+        self.tau = tau
+        self.n_off_policy_updates = n_off_policy_updates
+        self.off_policy_actor_weight = off_policy_actor_weight
+        self.mu_bound = mu_bound
+        self.n_critics = n_critics
+        self.policy_delay = policy_delay
+        self.target_policy_noise = target_policy_noise
+        self.target_noise_clip = target_noise_clip
+        self.off_policy_max_grad_norm = off_policy_max_grad_norm
+        self.replay_buffer_class = replay_buffer_class
+        self.replay_buffer_kwargs = replay_buffer_kwargs or {}
+        # Total number of off-policy (critic) updates done so far: drives ``policy_delay``.
+        self._n_off_policy_updates = 0
+
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self.critic_lr_schedule = FloatSchedule(self.critic_learning_rate)
+        self.actor_lr_schedule = FloatSchedule(
+            self.learning_rate if self.actor_learning_rate is None else self.actor_learning_rate
+        )
+        if self.replay_buffer_class is None:
+            self.replay_buffer_class = DictReplayBuffer if isinstance(self.observation_space, spaces.Dict) else ReplayBuffer
+        replay_buffer_kwargs = {"handle_timeout_termination": True, **self.replay_buffer_kwargs}
+        self.replay_buffer = self.replay_buffer_class(
+            self.buffer_size,
+            self.observation_space,  # type: ignore[arg-type]
+            self.action_space,
+            device=self.device,
+            n_envs=self.n_envs,
+            **replay_buffer_kwargs,
+        )
+
+    # ------------------------------------------------------------------ rollouts (paper steps 3-4)
+
+    def _init_callback(self, callback: MaybeCallback, progress_bar: bool = False) -> BaseCallback:
+        # The replay feeder comes first, so that every transition is stored even when a user's
+        # callback stops training at that step.
+        if isinstance(callback, list):
+            callback = CallbackList(callback)
+        if callback is not None and not isinstance(callback, BaseCallback):
+            callback = ConvertCallback(callback)
+        callbacks: list[BaseCallback] = [ReplayBufferFeeder()] + ([callback] if callback is not None else [])
+        return super()._init_callback(CallbackList(callbacks), progress_bar)
+
+    def _store_rollout_transition(
+        self,
+        applied_actions: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        rewards: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """
+        Store one vectorised step of the rollout in the replay buffer.
+
+        :param applied_actions: the actions the environment received (clipped to its bounds)
+        :param new_obs: observations returned by ``env.step`` (reset observations where ``dones``)
+        :param rewards: the environment's rewards, before PPO's timeout bootstrap
+        :param dones: episode ends (termination or truncation)
+        :param infos: the step's infos (terminal observations, ``TimeLimit.truncated``)
+        """
+        buffer_actions = self.policy.scale_action(applied_actions)
+        # ``_store_transition`` advances ``_last_obs`` as the off-policy loop expects; the rollout
+        # loop still needs the pre-step observation for its own buffer and advances it itself.
+        last_obs = self._last_obs
+        OffPolicyAlgorithm._store_transition(self, self.replay_buffer, buffer_actions, new_obs, rewards, dones, infos)  # type: ignore[arg-type]
+        self._last_obs = last_obs
+
+    save_replay_buffer = OffPolicyAlgorithm.save_replay_buffer
+    load_replay_buffer = OffPolicyAlgorithm.load_replay_buffer
+
+    # ------------------------------------------------------------------ updates (paper steps 5-12)
+
+    def train(self) -> None:
+        """One HMFP update: PPO's clipped-surrogate epochs on the rollout, then the off-policy updates."""
+        self._train_on_policy()
+        self._train_off_policy()
+
+    def _train_on_policy(self) -> None:
+        # Steps 5-6: advantages are computed by the rollout buffer; SB3's PPO update, unchanged.
+        super().train()
+
+    def _train_off_policy(self) -> None:
+        # Steps 7-12: n DDPG (optionally TD3) updates on replay batches.
+        stored = self.replay_buffer.size() * self.n_envs
+        self.logger.record("train/replay_buffer_size", stored)
+        if self.n_off_policy_updates == 0 or stored < max(self.learning_starts, self.off_policy_batch_size):
+            self.logger.record("train/n_off_policy_updates", self._n_off_policy_updates)
+            return
+        self.policy.set_training_mode(True)
+        critic_lr = self.critic_lr_schedule(self._current_progress_remaining)
+        actor_lr = self.actor_lr_schedule(self._current_progress_remaining)
+        update_learning_rate(self.policy.critic.optimizer, critic_lr)
+        update_learning_rate(self.policy.actor_optimizer, actor_lr)
+
+        critic_losses, actor_losses, actor_qs = [], [], []
+        for _ in range(self.n_off_policy_updates):
+            self._n_off_policy_updates += 1
+            # Step 8: a batch from the replay buffer (normalised now if VecNormalize is used).
+            batch = self.replay_buffer.sample(self.off_policy_batch_size, env=self._vec_normalize_env)
+            critic_losses.append(self._update_critic(batch))
+            if self._n_off_policy_updates % self.policy_delay == 0:
+                actor_loss, actor_q = self._update_actor(batch.observations)
+                actor_losses.append(actor_loss)
+                actor_qs.append(actor_q)
+                # Step 12: Polyak averaging of both targets.
+                polyak_update(self.policy.critic.parameters(), self.policy.critic_target.parameters(), self.tau)
+                polyak_update(
+                    self.policy.deterministic_actor_parameters(), self.policy.actor_target.parameters(), self.tau
+                )
+
+        self.logger.record("train/n_off_policy_updates", self._n_off_policy_updates)
+        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
+        self.logger.record("train/critic_learning_rate", critic_lr)
+        self.logger.record("train/actor_learning_rate", actor_lr)
+        if actor_losses:
+            self.logger.record("train/off_policy_actor_loss", float(np.mean(actor_losses)))
+            self.logger.record("train/actor_q", float(np.mean(actor_qs)))
+
+    def _update_critic(self, batch: Any) -> float:
+        with th.no_grad():
+            # Step 9: y = r + gamma (1 - d) Q_targ(s', mu_targ(s')); ``dones`` excludes time-limit truncations.
+            next_actions = self.policy.target_critic_action(batch.next_observations)
+            if self.target_policy_noise > 0:
+                noise = (th.randn_like(next_actions) * self.target_policy_noise).clamp(
+                    -self.target_noise_clip, self.target_noise_clip
+                )
+                next_actions = (next_actions + noise).clamp(-1.0, 1.0)
+            next_q = th.cat(self.policy.critic_target(batch.next_observations, next_actions), dim=1)
+            next_q, _ = th.min(next_q, dim=1, keepdim=True)
+            target_q = batch.rewards + (1 - batch.dones) * self.gamma * next_q
+        # Step 10: minimise (Q_phi(s, a) - y)^2 for every Q-network.
+        current_q = self.policy.critic(batch.observations, batch.actions)
+        critic_loss = sum(F.mse_loss(q, target_q) for q in current_q)
+        assert isinstance(critic_loss, th.Tensor)
+        self.policy.critic.optimizer.zero_grad()
+        critic_loss.backward()
+        if self.off_policy_max_grad_norm is not None:
+            th.nn.utils.clip_grad_norm_(self.policy.critic.parameters(), self.off_policy_max_grad_norm)
+        self.policy.critic.optimizer.step()
+        return critic_loss.item()
+
+    def _update_actor(self, observations: Any) -> tuple[float, float]:
+        # Step 11: ascend Q_phi(s, mu_theta(s)) with the actor PPO trains (mu_theta is its Gaussian mean).
+        actor_q = self.policy.critic.q1_forward(observations, self.policy.critic_action(observations, self.mu_bound))
+        actor_loss = -self.off_policy_actor_weight * actor_q.mean()
+        self.policy.actor_optimizer.zero_grad()
+        actor_loss.backward()
+        if self.off_policy_max_grad_norm is not None:
+            th.nn.utils.clip_grad_norm_(self.policy.deterministic_actor_parameters(), self.off_policy_max_grad_norm)
+        self.policy.actor_optimizer.step()
+        return actor_loss.item(), actor_q.mean().item()
+
+    # ------------------------------------------------------------------ SB3 plumbing
+
+    def learn(
+        self: SelfHMFP,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 1,
+        tb_log_name: str = "HMFP",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfHMFP:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "critic_lr_schedule", "actor_lr_schedule"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts = ["policy", "policy.optimizer", "policy.critic.optimizer", "policy.actor_optimizer"]
+        return state_dicts, []
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfHMFP],
+        path: str | pathlib.Path,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfHMFP:
+        """Load an HMFP model saved with ``save`` (same arguments as SB3's ``BaseAlgorithm.load``)."""
+        data, _, _ = load_from_zip_file(path, device="cpu", custom_objects=custom_objects, load_data=True)
+        if data is None or "n_off_policy_updates" not in data:
+            policy_class = (data or {}).get("policy_class")
+            saved_by = getattr(policy_class, "__name__", "unknown")
+            raise ValueError(
+                f"{path} is not an HMFP model (its policy class is {saved_by}); load it with the algorithm that saved it"
+            )
+        return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)
+
+
+def _check_hyperparameters(params: dict[str, Any]) -> None:
+    """Raise a ``ValueError`` naming the first impossible hyperparameter in ``params``."""
+
+    def fail(name: str, requirement: str) -> None:
+        raise ValueError(f"HMFP: {name} must be {requirement}, got {name}={params[name]!r}")
+
+    positive_ints = ["n_steps", "batch_size", "n_epochs", "buffer_size", "off_policy_batch_size", "n_critics", "policy_delay"]
+    for name in positive_ints:
+        if not isinstance(params[name], (int, np.integer)) or params[name] < 1:
+            fail(name, "an integer >= 1")
+    for name in ["n_off_policy_updates", "learning_starts"]:
+        if not isinstance(params[name], (int, np.integer)) or params[name] < 0:
+            fail(name, "an integer >= 0")
+    if params["normalize_advantage"] and params["batch_size"] < 2:
+        fail("batch_size", ">= 2 when normalize_advantage=True (a 1-sample advantage cannot be normalised)")
+    if params["off_policy_batch_size"] > params["buffer_size"]:
+        fail("off_policy_batch_size", f"<= buffer_size={params['buffer_size']}")
+    for name in ["gamma", "gae_lambda", "tau"]:
+        if not 0.0 <= params[name] <= 1.0:
+            fail(name, "in [0, 1]")
+    for name in ["learning_rate", "critic_learning_rate", "actor_learning_rate", "clip_range", "clip_range_vf"]:
+        value = params[name]
+        if value is not None and not callable(value) and not value > 0:
+            fail(name, "> 0 (or a schedule)")
+    for name in ["ent_coef", "vf_coef", "off_policy_actor_weight", "target_policy_noise", "target_noise_clip"]:
+        if not params[name] >= 0:
+            fail(name, ">= 0")
+    for name in ["max_grad_norm", "off_policy_max_grad_norm", "target_kl"]:
+        if params[name] is not None and not params[name] > 0:
+            fail(name, "> 0 or None")
+    if params["mu_bound"] not in MU_BOUNDS:
+        fail("mu_bound", f"one of {MU_BOUNDS}")

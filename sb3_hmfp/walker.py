@@ -1,0 +1,186 @@
+"""
+The main job: train HMFP on BipedalWalker-v3 with a progress bar, evaluate it, save it.
+
+    python -m sb3_hmfp.walker --n-timesteps 1000000 --output runs/walker
+
+Writes ``<output>/hmfp_walker.zip`` (the model), ``<output>/vecnormalize.pkl`` (observation
+statistics), ``<output>/checkpoints/`` (model, replay buffer and statistics every ``--save-freq``
+steps; ``--resume`` continues from the latest), ``<output>/eval/`` (``EvalCallback`` results) and
+TensorBoard logs in ``<output>/tb``.
+"""
+
+import argparse
+import json
+import pathlib
+import re
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize, sync_envs_normalization
+
+from sb3_hmfp import HMFP
+from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, to_hmfp_kwargs
+
+
+def make_envs(env_id: str, n_envs: int, seed: int, normalize: dict | None, training: bool) -> VecEnv:
+    """A ``DummyVecEnv`` of monitored envs, wrapped in ``VecNormalize`` when ``normalize`` is not None."""
+    env = make_vec_env(env_id, n_envs=n_envs, seed=seed)
+    if normalize is not None:
+        env = VecNormalize(env, training=training, **normalize)
+        if not training:
+            env.norm_reward = False
+    return env
+
+
+def latest_checkpoint(checkpoints: pathlib.Path) -> tuple[pathlib.Path, int] | None:
+    """The newest ``hmfp_<steps>_steps.zip`` in ``checkpoints`` and its step count."""
+    found = []
+    for path in checkpoints.glob("hmfp_*_steps.zip"):
+        match = re.fullmatch(r"hmfp_(\d+)_steps\.zip", path.name)
+        if match:
+            found.append((int(match.group(1)), path))
+    if not found:
+        return None
+    steps, path = max(found)
+    return path, steps
+
+
+def train_walker(
+    output: str | pathlib.Path,
+    env_id: str = "BipedalWalker-v3",
+    n_timesteps: int | None = None,
+    seed: int = 0,
+    hyperparams: str | pathlib.Path = DEFAULT_HYPERPARAMS,
+    eval_freq: int = 25_000,
+    eval_episodes: int = 10,
+    final_eval_episodes: int = 100,
+    save_freq: int = 50_000,
+    resume: bool = False,
+    progress_bar: bool = True,
+    verbose: int = 0,
+) -> dict:
+    """
+    Train HMFP with the ``env_id`` entry of ``hyperparams``, evaluate it and save it under ``output``.
+
+    :param output: folder for the model, statistics, checkpoints, evaluations and TensorBoard logs
+    :param env_id: Gymnasium id of the environment
+    :param n_timesteps: training budget in env steps (None: the entry's ``n_timesteps``)
+    :param seed: seed of the training and evaluation environments and of the model
+    :param hyperparams: rl-zoo style yml file holding an entry for ``env_id``
+    :param eval_freq: evaluate every this many env steps (summed over the training envs)
+    :param eval_episodes: episodes per periodic evaluation
+    :param final_eval_episodes: episodes of the final deterministic evaluation
+    :param save_freq: checkpoint every this many env steps
+    :param resume: continue from the latest checkpoint in ``output/checkpoints`` if there is one
+    :param progress_bar: show a progress bar
+    :param verbose: SB3 verbosity
+    :return: a summary (mean and std of the final evaluation, steps, wall-clock seconds), also
+        written to ``output/summary.json``
+    """
+    th.set_num_threads(1)
+    output = pathlib.Path(output)
+    checkpoints = output / "checkpoints"
+    entry = load_entry(env_id, hyperparams)
+    n_timesteps = int(entry["n_timesteps"] if n_timesteps is None else n_timesteps)
+    n_envs = int(entry.get("n_envs", 1))
+    normalize = normalize_kwargs(entry)
+    kwargs = to_hmfp_kwargs(entry)
+
+    env = make_envs(env_id, n_envs, seed, normalize, training=True)
+    eval_env = make_envs(env_id, 1, seed + 1000, normalize, training=False)
+    previous = latest_checkpoint(checkpoints) if resume else None
+    if previous is not None:
+        path, steps = previous
+        if isinstance(env, VecNormalize):
+            env = VecNormalize.load(str(checkpoints / f"hmfp_vecnormalize_{steps}_steps.pkl"), env.venv)
+        model = HMFP.load(path, env=env, tensorboard_log=str(output / "tb"), verbose=verbose)
+        model.load_replay_buffer(checkpoints / f"hmfp_replay_buffer_{steps}_steps.pkl")
+        print(f"Resuming from {path} ({steps} steps)")
+    else:
+        model = HMFP(entry.get("policy", "MlpPolicy"), env, seed=seed, tensorboard_log=str(output / "tb"), verbose=verbose, **kwargs)
+
+    callbacks = [
+        CheckpointCallback(
+            max(save_freq // n_envs, 1),
+            str(checkpoints),
+            name_prefix="hmfp",
+            save_replay_buffer=True,
+            save_vecnormalize=True,
+        ),
+        EvalCallback(
+            eval_env,
+            n_eval_episodes=eval_episodes,
+            eval_freq=max(eval_freq // n_envs, 1),
+            log_path=str(output / "eval"),
+            best_model_save_path=str(output / "eval"),
+            deterministic=True,
+        ),
+    ]
+    start = time.time()
+    remaining = max(n_timesteps - model.num_timesteps, 0)
+    model.learn(remaining, callback=callbacks, progress_bar=progress_bar, reset_num_timesteps=previous is None)
+    train_seconds = time.time() - start
+
+    output.mkdir(parents=True, exist_ok=True)
+    model.save(output / "hmfp_walker")
+    if isinstance(env, VecNormalize):
+        env.save(str(output / "vecnormalize.pkl"))
+    sync_envs_normalization(env, eval_env)
+    mean, std = evaluate_policy(model, eval_env, n_eval_episodes=final_eval_episodes, deterministic=True)
+    summary = {
+        "env_id": env_id,
+        "timesteps": int(model.num_timesteps),
+        "train_seconds": round(train_seconds, 1),
+        "final_eval_episodes": final_eval_episodes,
+        "mean_return": float(mean),
+        "std_return": float(std),
+        "seed": seed,
+    }
+    (output / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"{env_id}: mean return {mean:.1f} +/- {std:.1f} over {final_eval_episodes} episodes "
+          f"after {model.num_timesteps} steps ({train_seconds:.0f} s); model saved to {output / 'hmfp_walker.zip'}")
+    env.close()
+    eval_env.close()
+    return summary
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="BipedalWalker-v3", help="Gymnasium environment id")
+    parser.add_argument("-n", "--n-timesteps", type=int, default=None, help="training budget (default: the config's)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--output", default="runs/walker", help="output folder")
+    parser.add_argument("--hyperparams", default=str(DEFAULT_HYPERPARAMS), help="rl-zoo style yml config")
+    parser.add_argument("--eval-freq", type=int, default=25_000)
+    parser.add_argument("--eval-episodes", type=int, default=10)
+    parser.add_argument("--final-eval-episodes", type=int, default=100)
+    parser.add_argument("--save-freq", type=int, default=50_000)
+    parser.add_argument("--resume", action="store_true", help="continue from the latest checkpoint")
+    parser.add_argument("--no-progress-bar", action="store_true")
+    parser.add_argument("-v", "--verbose", type=int, default=0)
+    args = parser.parse_args(argv)
+    gym.make(args.env).close()  # fail early, with Gymnasium's own message, on an unknown env id
+    np.set_printoptions(precision=3)
+    train_walker(
+        args.output,
+        env_id=args.env,
+        n_timesteps=args.n_timesteps,
+        seed=args.seed,
+        hyperparams=args.hyperparams,
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        final_eval_episodes=args.final_eval_episodes,
+        save_freq=args.save_freq,
+        resume=args.resume,
+        progress_bar=not args.no_progress_bar,
+        verbose=args.verbose,
+    )
+
+
+if __name__ == "__main__":
+    main()
