@@ -3,7 +3,7 @@
 
 # Hand-tuned first walker config (not yet swept): PPO part from rl-zoo's PPO entry, smaller rollouts so
 # that the replay buffer is refreshed often; TD3-style critic (twin Q, target smoothing) against
-# overestimation; ~0.25 off-policy updates per env step.  Results: benchmarks/NOTES.md.
+# overestimation; 0.125 off-policy updates per env step.  Results: benchmarks/NOTES.md.
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -22,13 +22,13 @@ BipedalWalker-v3:
   buffer_size: 300000
   learning_starts: 10000
   off_policy_batch_size: 256
-  n_off_policy_updates: 512
+  n_off_policy_updates: 256
   n_critics: 2
   policy_delay: 2
   target_policy_noise: 0.2
   target_noise_clip: 0.5
   tau: 0.005
-  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[256, 256], vf=[256, 256], qf=[400, 300]))"
+  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
 
 # Paper appendix values with PPO's defaults for what the paper leaves unsaid; quick sanity env.
 Pendulum-v1:
