@@ -194,7 +194,7 @@ class HMFP(PPO):
             seed=seed,
             _init_setup_model=False,
         )
-        if not isinstance(self.action_space, spaces.Box):
+        if self.env is not None and not isinstance(self.action_space, spaces.Box):
             raise ValueError(
                 f"HMFP needs a continuous Box action space (its Q-critic and deterministic actor work on "
                 f"real-valued actions), but the environment's action space is {self.action_space}"

@@ -1,0 +1,147 @@
+"""The off-policy update (paper steps 8-12) and the on-policy step's equivalence with SB3's PPO."""
+
+import copy
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import configure
+
+from sb3_hmfp import HMFP
+
+PPO_PARAMS = dict(n_steps=64, batch_size=16, n_epochs=3, learning_rate=1e-3, gamma=0.99, clip_range=0.2, seed=0)
+
+
+def filled_model(**kwargs) -> HMFP:
+    """An HMFP model on Pendulum whose replay buffer holds one rollout (no update done yet)."""
+    params = dict(PPO_PARAMS, n_off_policy_updates=0, learning_starts=0, off_policy_batch_size=32, buffer_size=1000)
+    params.update(kwargs)
+    model = HMFP("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=2, seed=0), **params)
+    model.learn(64 * 2)
+    return model
+
+
+def snapshot(parameters) -> list[th.Tensor]:
+    return [p.detach().clone() for p in parameters]
+
+
+@pytest.mark.parametrize("policy_delay", [1, 2])
+def test_targets_move_by_exactly_the_polyak_step(policy_delay):
+    model = filled_model(tau=0.3, policy_delay=policy_delay)
+    model.n_off_policy_updates = policy_delay
+    policy = model.policy
+    critic_target_before = snapshot(policy.critic_target.parameters())
+    actor_target_before = snapshot(policy.actor_target.parameters())
+    model._train_off_policy()
+    pairs = [
+        (critic_target_before, policy.critic.parameters(), policy.critic_target.parameters()),
+        (actor_target_before, policy.deterministic_actor_parameters(), policy.actor_target.parameters()),
+    ]
+    for before, online, target in pairs:
+        for old, new_online, new_target in zip(before, online, target, strict=True):
+            th.testing.assert_close(new_target, 0.7 * old + 0.3 * new_online, rtol=0, atol=1e-6)
+    # The targets moved at all (the online networks differ from them after one update).
+    assert not all(th.equal(a, b) for a, b in zip(critic_target_before, policy.critic_target.parameters()))
+
+
+def test_targets_wait_for_the_policy_delay():
+    model = filled_model(tau=0.3, policy_delay=2)
+    model.n_off_policy_updates = 1
+    critic_target_before = snapshot(model.policy.critic_target.parameters())
+    actor_before = snapshot(model.policy.deterministic_actor_parameters())
+    model._train_off_policy()
+    for old, new in zip(critic_target_before, model.policy.critic_target.parameters()):
+        assert th.equal(old, new)
+    for old, new in zip(actor_before, model.policy.deterministic_actor_parameters()):
+        assert th.equal(old, new)
+
+
+def test_actor_step_changes_the_ppo_actor_and_raises_q_on_its_batch():
+    model = filled_model(actor_learning_rate=1e-4)
+    policy = model.policy
+    batch = model.replay_buffer.sample(64)
+    with th.no_grad():
+        q_before = policy.critic.q1_forward(batch.observations, policy.critic_action(batch.observations)).mean()
+    action_net_before = policy.action_net.weight.detach().clone()
+    value_net_before = policy.value_net.weight.detach().clone()
+    log_std_before = policy.log_std.detach().clone()
+    model._update_actor(batch.observations)
+    with th.no_grad():
+        q_after = policy.critic.q1_forward(batch.observations, policy.critic_action(batch.observations)).mean()
+    assert q_after > q_before
+    # The very network PPO samples from moved; the value head and the exploration std did not.
+    assert not th.equal(policy.action_net.weight, action_net_before)
+    assert th.equal(policy.value_net.weight, value_net_before)
+    assert th.equal(policy.log_std, log_std_before)
+
+
+def test_critic_step_lowers_the_td_error_on_its_batch():
+    model = filled_model(critic_learning_rate=1e-3)
+    batch = model.replay_buffer.sample(64)
+
+    def td_error() -> float:
+        with th.no_grad():
+            next_q = model.policy.critic_target(batch.next_observations, model.policy.target_critic_action(batch.next_observations))
+            target = batch.rewards + (1 - batch.dones) * model.gamma * next_q[0]
+            return float(((model.policy.critic(batch.observations, batch.actions)[0] - target) ** 2).mean())
+
+    before = td_error()
+    model._update_critic(batch)
+    assert td_error() < before
+
+
+def test_off_policy_updates_wait_for_learning_starts():
+    model = filled_model(learning_starts=10_000)
+    model.n_off_policy_updates = 8
+    critic_before = snapshot(model.policy.critic.parameters())
+    model._train_off_policy()
+    assert model._n_off_policy_updates == 0
+    assert all(th.equal(a, b) for a, b in zip(critic_before, model.policy.critic.parameters()))
+
+
+def _ppo_twin(hmfp: HMFP) -> PPO:
+    """An SB3 PPO with HMFP's PPO hyperparameters, weights and rollout data."""
+    ppo = PPO("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=2, seed=0), **PPO_PARAMS)
+    missing, unexpected = ppo.policy.load_state_dict(hmfp.policy.state_dict(), strict=False)
+    assert not missing and all(k.split(".")[0] in ("critic", "critic_target", "actor_target") for k in unexpected)
+    ppo.rollout_buffer = copy.deepcopy(hmfp.rollout_buffer)
+    ppo.set_logger(configure(None, []))
+    return ppo
+
+
+@pytest.mark.parametrize("n_off_policy_updates, same", [(0, True), (4, False)])
+def test_without_off_policy_updates_the_step_is_sb3_ppo(n_off_policy_updates, same):
+    hmfp = filled_model(n_off_policy_updates=0)
+    hmfp.policy.optimizer = type(hmfp.policy.optimizer)(
+        hmfp.policy.optimizer.param_groups[0]["params"], lr=1e-3, eps=1e-5
+    )  # fresh Adam, as the twin's
+    ppo = _ppo_twin(hmfp)
+    hmfp.n_off_policy_updates = n_off_policy_updates
+    for model in (hmfp, ppo):
+        model._current_progress_remaining = 1.0
+        np.random.seed(123)
+        th.manual_seed(123)
+        model.train()
+    hmfp_params = dict(hmfp.policy.named_parameters())
+    equal = [th.equal(hmfp_params[name], param) for name, param in ppo.policy.named_parameters()]
+    assert all(equal) == same
+    if same:
+        assert hmfp.logger.name_to_value["train/policy_gradient_loss"] == ppo.logger.name_to_value["train/policy_gradient_loss"]
+
+
+def test_ppo_optimizer_covers_exactly_the_actor_and_value_head():
+    policy = filled_model().policy
+    ppo_params = {id(p) for group in policy.optimizer.param_groups for p in group["params"]}
+    critic_params = {id(p) for p in policy.critic.parameters()}
+    assert not ppo_params & critic_params
+    assert ppo_params == {id(p) for name, p in policy.named_parameters() if not name.startswith(("critic", "actor_target"))}
+
+
+def test_twin_critics_and_target_smoothing_run():
+    model = filled_model(n_critics=2, target_policy_noise=0.2, target_noise_clip=0.5, policy_delay=2)
+    model.n_off_policy_updates = 4
+    model._train_off_policy()
+    assert len(model.policy.critic.q_networks) == 2
+    assert model._n_off_policy_updates == 4
