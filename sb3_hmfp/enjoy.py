@@ -1,0 +1,26 @@
+"""
+rl-zoo's ``enjoy`` command with HMFP registered: ``python -m sb3_hmfp.enjoy --algo hmfp --env Pendulum-v1 -f logs``.
+
+Every ``rl_zoo3.enjoy`` flag works; ``--no-render`` prints each episode's return and, at the end, the
+mean return over the episodes finished within ``-n`` steps.
+"""
+
+import sys
+
+from sb3_hmfp.zoo.cli import UsageError, prepare_enjoy_args
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        argv = prepare_enjoy_args(argv)
+    except UsageError as error:
+        raise SystemExit(f"error: {error}") from None
+    from rl_zoo3.enjoy import enjoy
+
+    sys.argv = ["sb3_hmfp.enjoy", *argv]
+    enjoy()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,187 @@
+"""
+Checks and defaults in front of rl-zoo's own ``train`` / ``enjoy`` commands.
+
+rl-zoo does the work (``ExperimentManager``, callbacks, Optuna); this module only makes ``--algo hmfp``
+known, points it at the project's ``hyperparams/hmfp.yml``, gives sweeps a persistent storage by
+default, and turns rl-zoo's deep tracebacks on bad input into one clear line.
+"""
+
+import argparse
+import difflib
+import importlib
+import inspect
+import pathlib
+from typing import Any
+
+import gymnasium as gym
+import yaml
+
+from sb3_hmfp import HMFP
+from sb3_hmfp.config import DEFAULT_HYPERPARAMS
+from sb3_hmfp.zoo.registration import ALGO_NAME, register
+
+#: Keys of an rl-zoo config entry that configure the experiment rather than the algorithm.
+ZOO_EXPERIMENT_KEYS = {
+    "n_timesteps", "n_envs", "normalize", "policy", "env_wrapper", "vec_env_wrapper", "frame_stack",
+    "callback", "monitor_kwargs", "env_kwargs",
+}
+
+
+class UsageError(Exception):
+    """Bad input on the command line: its message is the one line shown to the user."""
+
+
+def _close_matches(word: str, choices: list[str]) -> str:
+    matches = difflib.get_close_matches(word, choices, n=3, cutoff=0.5)
+    return f" (did you mean {', '.join(repr(m) for m in matches)}?)" if matches else ""
+
+
+def hide_password(url: str) -> str:
+    """The storage URL with its password replaced by ``***`` (safe to print or log)."""
+    try:
+        from sqlalchemy.engine import make_url
+
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:
+        return url if "@" not in url else url.split("://", 1)[0] + "://***@" + url.rsplit("@", 1)[1]
+
+
+def check_algo(algo: str) -> None:
+    from rl_zoo3 import ALGOS
+
+    if algo not in ALGOS:
+        raise UsageError(f"unknown --algo {algo!r}{_close_matches(algo, list(ALGOS))}; known: {', '.join(sorted(ALGOS))}")
+
+
+def check_env(env_id: str, gym_packages: list[str]) -> None:
+    for module in gym_packages:
+        importlib.import_module(module)
+    if env_id not in gym.envs.registry:
+        raise UsageError(f"unknown --env {env_id!r}{_close_matches(env_id, list(gym.envs.registry))}")
+
+
+def config_path(algo: str, conf_file: str | None) -> pathlib.Path | None:
+    """The yml file rl-zoo will read for ``algo`` (None: a python-module config we cannot check)."""
+    if conf_file is not None:
+        return pathlib.Path(conf_file) if conf_file.endswith((".yml", ".yaml")) else None
+    if algo == ALGO_NAME:
+        return DEFAULT_HYPERPARAMS
+    import rl_zoo3
+
+    return pathlib.Path(rl_zoo3.__file__).parent / "hyperparams" / f"{algo}.yml"
+
+
+def check_config_entry(path: pathlib.Path, env_id: str) -> None:
+    if not path.is_file():
+        raise UsageError(f"config file {path} does not exist")
+    entries = yaml.safe_load(path.read_text()) or {}
+    if env_id not in entries and "default" not in entries:
+        raise UsageError(f"{path} has no entry for {env_id!r}; its entries are: {', '.join(sorted(entries))}")
+
+
+def check_hmfp_hyperparams(overrides: dict[str, Any]) -> None:
+    accepted = set(inspect.signature(HMFP.__init__).parameters) - {"self", "env", "_init_setup_model"}
+    accepted |= ZOO_EXPERIMENT_KEYS
+    for name in overrides:
+        if name not in accepted:
+            raise UsageError(f"-params: HMFP takes no hyperparameter {name!r}{_close_matches(name, sorted(accepted))}")
+
+
+def default_storage(log_folder: str, algo: str, env_id: str) -> str:
+    """Where a sweep without ``--storage`` keeps its study: an Optuna journal file under the log folder."""
+    return str(pathlib.Path(log_folder) / "optuna" / f"{algo}_{env_id}.log")
+
+
+def check_storage(storage: str) -> None:
+    """Refuse a malformed storage URL or an unreachable database with one line (password hidden)."""
+    if storage.endswith(".log"):
+        parent = pathlib.Path(storage).parent
+        if parent.exists() and not parent.is_dir():
+            raise UsageError(f"--storage {storage}: {parent} is not a folder")
+        return
+    from sqlalchemy import create_engine
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError, NoSuchModuleError
+
+    shown = hide_password(storage)
+    try:
+        url = make_url(storage)
+    except ArgumentError:
+        raise UsageError(
+            f"--storage {shown!r} is not a storage URL: use a journal file (path ending in .log), "
+            "sqlite:///path.db or postgresql://user:password@host:port/database"
+        ) from None
+    connect_args = {"connect_timeout": 5} if url.get_backend_name() in ("postgresql", "mysql") else {}
+    try:
+        engine = create_engine(url, connect_args=connect_args)
+    except (NoSuchModuleError, ModuleNotFoundError, ImportError) as error:
+        raise UsageError(f"--storage {shown}: unsupported database driver ({error})") from None
+    try:
+        with engine.connect():
+            pass
+    except Exception as error:
+        reason = str(getattr(error, "orig", error)).strip().splitlines()[0]
+        raise UsageError(f"--storage {shown}: cannot reach the database ({reason})") from None
+    finally:
+        engine.dispose()
+
+
+def _train_parser() -> argparse.ArgumentParser:
+    # Only the flags this module checks; everything is passed on to rl-zoo untouched.
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--env", default="CartPole-v1")
+    parser.add_argument("-conf", "--conf-file", default=None)
+    parser.add_argument("--storage", default=None)
+    parser.add_argument("--study-name", default=None)
+    parser.add_argument("-optimize", "--optimize-hyperparameters", action="store_true")
+    parser.add_argument("-params", "--hyperparams", nargs="+", default=[])
+    parser.add_argument("--gym-packages", nargs="+", default=[])
+    parser.add_argument("-f", "--log-folder", default="logs")
+    return parser
+
+
+def prepare_train_args(argv: list[str]) -> list[str]:
+    """
+    Check ``rl_zoo3.train`` arguments and add the HMFP defaults; return the arguments to hand to rl-zoo.
+
+    :raises UsageError: on an unknown algorithm or env, a missing config entry, an unknown HMFP
+        hyperparameter or a bad storage
+    """
+    register()
+    if any(flag in argv for flag in ("-h", "--help")):
+        return argv
+    args, _ = _train_parser().parse_known_args(argv)
+    check_algo(args.algo)
+    check_env(args.env, args.gym_packages)
+    path = config_path(args.algo, args.conf_file)
+    if path is not None:
+        check_config_entry(path, args.env)
+    argv = list(argv)
+    if args.algo == ALGO_NAME and args.conf_file is None:
+        argv += ["--conf-file", str(DEFAULT_HYPERPARAMS)]
+    if args.algo == ALGO_NAME:
+        check_hmfp_hyperparams(dict(item.split(":", 1) for item in args.hyperparams if ":" in item))
+    if args.optimize_hyperparameters:
+        if args.storage is None:
+            argv += ["--storage", default_storage(args.log_folder, args.algo, args.env)]
+        else:
+            check_storage(args.storage)
+        if args.study_name is None:
+            argv += ["--study-name", f"{args.algo}_{args.env}"]
+    return argv
+
+
+def prepare_enjoy_args(argv: list[str]) -> list[str]:
+    """Check ``rl_zoo3.enjoy`` arguments (algorithm and env names)."""
+    register()
+    if any(flag in argv for flag in ("-h", "--help")):
+        return argv
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--env", default="CartPole-v1")
+    parser.add_argument("--gym-packages", nargs="+", default=[])
+    args, _ = parser.parse_known_args(argv)
+    check_algo(args.algo)
+    check_env(args.env, args.gym_packages)
+    return argv

@@ -1,0 +1,138 @@
+"""rl-zoo integration: train/enjoy commands, sweeps on file and PostgreSQL storages, bad input."""
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import optuna
+import pytest
+import yaml
+from optuna.trial import TrialState
+
+from postgres import postgres_server
+from sb3_hmfp import HMFP
+from sb3_hmfp.enjoy import main as enjoy_main
+from sb3_hmfp.train import main as train_main
+from sb3_hmfp.zoo.cli import hide_password
+
+TINY_TRAIN = ["--algo", "hmfp", "--env", "Pendulum-v1", "-n", "1024", "-f", "logs", "--seed", "0",
+              "-params", "n_steps:256", "n_off_policy_updates:8", "learning_starts:0", "normalize:True"]
+SWEEP = [sys.executable, "-m", "sb3_hmfp.train", "--algo", "hmfp", "--env", "Pendulum-v1", "-n", "512", "-f", "logs",
+         "-optimize", "--n-evaluations", "1", "--eval-episodes", "1", "--pruner", "none", "--sampler", "random",
+         "--n-startup-trials", "0", "-params", "n_envs:1", "--verbose", "0"]
+
+
+def complete_trials(storage, study_name: str) -> list[optuna.trial.FrozenTrial]:
+    if isinstance(storage, str) and storage.endswith(".log"):
+        storage = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    study = optuna.load_study(study_name=study_name, storage=storage)
+    return study.get_trials(states=[TrialState.COMPLETE])
+
+
+def test_train_writes_rl_zoo_layout_enjoy_evaluates_and_i_continues(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    train_main(TINY_TRAIN + ["--save-replay-buffer", "--eval-freq", "512", "--eval-episodes", "1"])
+    run = tmp_path / "logs" / "hmfp" / "Pendulum-v1_1"
+    for name in ["Pendulum-v1.zip", "Pendulum-v1/config.yml", "Pendulum-v1/args.yml", "Pendulum-v1/vecnormalize.pkl",
+                 "0.monitor.csv", "replay_buffer.pkl", "evaluations.npz"]:
+        assert (run / name).exists(), name
+    config = dict(yaml.load((run / "Pendulum-v1" / "config.yml").read_text(), Loader=yaml.UnsafeLoader))
+    assert config["n_off_policy_updates"] == 8 and config["critic_learning_rate"] == 2e-3  # from hyperparams/hmfp.yml
+    first = HMFP.load(run / "Pendulum-v1.zip")
+
+    capsys.readouterr()
+    enjoy_main(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", "logs", "--exp-id", "1", "--no-render", "-n", "400"])
+    assert "Mean reward:" in capsys.readouterr().out
+
+    train_main(TINY_TRAIN + ["-i", str(run / "Pendulum-v1.zip")])
+    assert "Loading replay buffer" in capsys.readouterr().out
+    continued = HMFP.load(tmp_path / "logs" / "hmfp" / "Pendulum-v1_2" / "Pendulum-v1.zip")
+    assert continued._n_off_policy_updates > first._n_off_policy_updates
+
+
+def test_ppo_still_runs_with_rl_zoo_config(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    train_main(["--algo", "ppo", "--env", "Pendulum-v1", "-n", "256", "-f", "logs", "-params", "n_steps:64", "n_envs:1"])
+    assert (tmp_path / "logs" / "ppo" / "Pendulum-v1_1" / "Pendulum-v1.zip").exists()
+
+
+def test_tiny_sweep_without_storage_keeps_its_trials_in_a_journal_file(tmp_path):
+    subprocess.run(SWEEP + ["--n-trials", "2"], cwd=tmp_path, check=True, capture_output=True, timeout=300)
+    journal = tmp_path / "logs" / "optuna" / "hmfp_Pendulum-v1.log"
+    assert journal.exists()
+    trials = complete_trials(str(journal), "hmfp_Pendulum-v1")
+    assert len(trials) == 2 and all("n_off_policy_updates" in t.params for t in trials)
+
+
+def _two_workers(tmp_path: pathlib.Path, storage: str, study: str) -> None:
+    command = SWEEP + ["--storage", storage, "--study-name", study, "--n-trials", "2"]
+    workers = [subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for _ in range(2)]
+    for worker in workers:
+        _, err = worker.communicate(timeout=300)
+        assert worker.returncode == 0, err.decode()[-2000:]
+
+
+def test_two_workers_share_one_study_on_a_journal_file(tmp_path):
+    storage = str(tmp_path / "study.log")
+    _two_workers(tmp_path, storage, "shared")
+    trials = complete_trials(storage, "shared")
+    assert sorted(t.number for t in trials) == [0, 1, 2, 3]
+
+
+def test_two_workers_share_one_study_on_postgresql(tmp_path):
+    with postgres_server() as url:
+        _two_workers(tmp_path, url, "shared-pg")
+        trials = complete_trials(url, "shared-pg")
+        assert sorted(t.number for t in trials) == [0, 1, 2, 3]
+        assert len({t._trial_id for t in trials}) == 4
+
+
+def test_killed_sweep_keeps_its_trials_and_goes_on(tmp_path):
+    storage = str(tmp_path / "study.log")
+    command = SWEEP + ["--storage", storage, "--study-name", "resumed"]
+    worker = subprocess.Popen(command + ["--n-trials", "100"], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 240
+    while time.time() < deadline:
+        if os.path.exists(storage) and complete_trials(storage, "resumed"):
+            break
+        time.sleep(1)
+    worker.send_signal(signal.SIGKILL)
+    worker.wait()
+    done = len(complete_trials(storage, "resumed"))
+    assert done >= 1
+    subprocess.run(command + ["--n-trials", "1"], cwd=tmp_path, check=True, capture_output=True, timeout=300)
+    assert len(complete_trials(storage, "resumed")) == done + 1
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "sb3_hmfp.train", *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--algo", "hmpf", "--env", "Pendulum-v1"], "unknown --algo 'hmpf' (did you mean 'hmfp'"),
+        (["--algo", "hmfp", "--env", "Pendulum-v2"], "unknown --env 'Pendulum-v2' (did you mean 'Pendulum-v1'"),
+        (["--algo", "hmfp", "--env", "HalfCheetah-v5"], "hmfp.yml has no entry for 'HalfCheetah-v5'; its entries are: "),
+        (["--algo", "hmfp", "--env", "Pendulum-v1", "-params", "n_offpolicy_updates:3"],
+         "HMFP takes no hyperparameter 'n_offpolicy_updates' (did you mean 'n_off_policy_updates'"),
+        (["--algo", "hmfp", "--env", "Pendulum-v1", "-optimize", "--storage", "postgres//nohost"], "is not a storage URL"),
+        (["--algo", "hmfp", "--env", "Pendulum-v1", "-optimize", "--storage", "postgresql://user:s3cret@127.0.0.1:1/db"],
+         "--storage postgresql://user:***@127.0.0.1:1/db: cannot reach the database"),
+    ],
+    ids=["algo", "env", "config-entry", "hyperparameter", "malformed-storage", "unreachable-database"],
+)
+def test_bad_input_gets_one_clear_line(args, message):
+    result = run_cli(*args)
+    assert result.returncode != 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr[-2000:]
+    assert "s3cret" not in result.stderr + result.stdout
+
+
+def test_hide_password():
+    assert hide_password("postgresql://me:pw@db.example:5432/optuna") == "postgresql://me:***@db.example:5432/optuna"
+    assert hide_password("sqlite:///study.db") == "sqlite:///study.db"
