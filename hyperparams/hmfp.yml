@@ -43,3 +43,79 @@ Pendulum-v1:
   learning_starts: 1000
   n_off_policy_updates: 256
   off_policy_batch_size: 128
+
+# Hand-set, not yet run: the walker entry with rl-zoo's PPO Hardcore choices (ent_coef 0.001, lin_
+# schedules) and a larger buffer; the budget is rl-zoo's PPO one. To be tuned (issue on the walker target).
+BipedalWalkerHardcore-v3:
+  n_timesteps: !!float 1e7
+  policy: 'MlpPolicy'
+  n_envs: 8
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: lin_0.2
+  ent_coef: 0.001
+  learning_rate: lin_2.5e-4
+  actor_learning_rate: !!float 1e-4
+  critic_learning_rate: !!float 1e-3
+  buffer_size: 1000000
+  learning_starts: 10000
+  off_policy_batch_size: 256
+  n_off_policy_updates: 256
+  n_critics: 2
+  policy_delay: 2
+  target_policy_noise: 0.2
+  tau: 0.005
+  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
+
+# Hand-set from rl-zoo's PPO entry (gae_lambda 0.98, n_epochs 4, ent_coef 0.01) with the walker's
+# off-policy part; gamma 0.99 (not PPO's 0.999) for the Q target. Budget: rl-zoo's DDPG one.
+# Reached: see benchmarks/NOTES.md.
+LunarLanderContinuous-v3:
+  n_timesteps: !!float 3e5
+  policy: 'MlpPolicy'
+  n_envs: 8
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 4
+  gamma: 0.99
+  gae_lambda: 0.98
+  ent_coef: 0.01
+  learning_rate: !!float 3e-4
+  actor_learning_rate: !!float 1e-4
+  critic_learning_rate: !!float 1e-3
+  buffer_size: 300000
+  learning_starts: 10000
+  off_policy_batch_size: 256
+  n_off_policy_updates: 256
+  n_critics: 2
+  policy_delay: 2
+  target_policy_noise: 0.2
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[256, 256]))"
+
+# rl-zoo's tuned PPO entry (gSDE, tiny rollouts) plus 2 off-policy updates per 8-step rollout
+# (0.25 per env step). Hand-set, not yet run.
+MountainCarContinuous-v0:
+  n_timesteps: !!float 20000
+  policy: 'MlpPolicy'
+  normalize: true
+  n_envs: 1
+  n_steps: 8
+  batch_size: 8
+  n_epochs: 10
+  gamma: 0.9999
+  gae_lambda: 0.9
+  learning_rate: !!float 7.77e-05
+  ent_coef: 0.00429
+  clip_range: 0.1
+  max_grad_norm: 5
+  vf_coef: 0.19
+  use_sde: True
+  critic_learning_rate: !!float 1e-3
+  learning_starts: 1000
+  off_policy_batch_size: 64
+  n_off_policy_updates: 2
+  policy_kwargs: "dict(log_std_init=-3.29, ortho_init=False)"

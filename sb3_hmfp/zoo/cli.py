@@ -49,6 +49,7 @@ def hide_password(url: str) -> str:
 def check_algo(algo: str) -> None:
     from rl_zoo3 import ALGOS
 
+    register()
     if algo not in ALGOS:
         raise UsageError(f"unknown --algo {algo!r}{_close_matches(algo, list(ALGOS))}; known: {', '.join(sorted(ALGOS))}")
 

@@ -1,0 +1,7 @@
+"""Side-by-side benchmarks of HMFP and SB3's PPO, DDPG, TD3, SAC under one protocol (``../BENCHMARK.md``)."""
+
+from sb3_hmfp.benchmark.report import write_report
+from sb3_hmfp.benchmark.runner import RunSpec, run
+from sb3_hmfp.benchmark.suite import make_specs, run_suite
+
+__all__ = ["RunSpec", "make_specs", "run", "run_suite", "write_report"]

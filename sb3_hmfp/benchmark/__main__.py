@@ -1,0 +1,57 @@
+"""
+Run a side-by-side benchmark, or rebuild its report from saved results.
+
+    python -m sb3_hmfp.benchmark --env Pendulum-v1 --algos hmfp ppo ddpg --seeds 0 1 2 --n-timesteps 20000 \\
+        --output benchmarks/results/pendulum --n-jobs 2
+    python -m sb3_hmfp.benchmark report benchmarks/results/pendulum
+
+The same run command started again resumes unfinished runs from their last checkpoint and skips
+finished ones; a larger ``--n-timesteps`` extends finished runs.
+"""
+
+import argparse
+import sys
+
+from sb3_hmfp.benchmark.report import write_report
+from sb3_hmfp.benchmark.suite import make_specs, run_suite
+from sb3_hmfp.zoo.cli import UsageError
+
+
+def run_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m sb3_hmfp.benchmark", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", required=True, help="Gymnasium environment id")
+    parser.add_argument("--algos", nargs="+", default=["hmfp", "ppo", "ddpg"], help="rl-zoo algorithm names")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    parser.add_argument("--n-timesteps", type=int, required=True, help="training budget per run, in env steps")
+    parser.add_argument("--eval-freq", type=int, default=25_000, help="evaluate and checkpoint every N env steps")
+    parser.add_argument("--eval-episodes", type=int, default=10)
+    parser.add_argument("--final-eval-episodes", type=int, default=100)
+    parser.add_argument("--threshold", type=float, default=None, help="return for time-to-threshold (default per env)")
+    parser.add_argument("--n-jobs", type=int, default=1, help="parallel runs (one torch thread each)")
+    parser.add_argument("--output", default=None, help="results folder (default: benchmarks/results/<env>)")
+    parser.add_argument("--refresh", type=float, default=30.0, help="seconds between progress displays")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        if argv[:1] == ["report"]:
+            parser = argparse.ArgumentParser(prog="python -m sb3_hmfp.benchmark report")
+            parser.add_argument("folder")
+            print(write_report(parser.parse_args(argv[1:]).folder))
+            return
+        args = run_parser().parse_args(argv)
+        specs = make_specs(args.env, args.algos, args.seeds, args.n_timesteps, args.eval_freq, args.eval_episodes,
+                           args.final_eval_episodes, args.threshold)
+        output = args.output or f"benchmarks/results/{args.env}"
+        command = "python -m sb3_hmfp.benchmark " + " ".join(argv)
+        run_suite(output, specs, n_jobs=args.n_jobs, command=command, refresh_seconds=args.refresh)
+        print(write_report(output))
+    except (UsageError, FileNotFoundError) as error:
+        raise SystemExit(f"error: {error}") from None
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,222 @@
+"""Build a benchmark's report (markdown table, PNG figures, summary JSON) from its saved results only."""
+
+import json
+import pathlib
+
+import numpy as np
+
+from sb3_hmfp.benchmark.runner import read_state
+
+ALGO_ORDER = ("hmfp", "ppo", "ddpg", "td3", "sac")
+
+
+def iqm_interval(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[float, float, float]:
+    """IQM of ``scores`` (one per run) with its 95% stratified-bootstrap interval (rliable)."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    np.random.seed(seed)  # rliable draws its bootstrap from numpy's global generator
+    points, intervals = rly.get_interval_estimates(
+        {"x": scores.reshape(-1, 1)}, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps
+    )
+    return float(points["x"][0]), float(intervals["x"][0][0]), float(intervals["x"][1][0])
+
+
+def load_runs(folder: pathlib.Path) -> dict[str, list[dict]]:
+    """Every run of the folder, grouped by algorithm: finished runs' results, or the curves so far."""
+    meta = json.loads((folder / "meta.json").read_text())
+    runs: dict[str, list[dict]] = {}
+    for name in meta["runs"]:
+        run_dir = folder / name
+        algo = name.rsplit("_seed", 1)[0]
+        entry = {"name": name, "result": None, "state": read_state(run_dir)}
+        if (run_dir / "result.json").exists():
+            entry["result"] = json.loads((run_dir / "result.json").read_text())
+        if entry["result"] is None and entry["state"] is None:
+            continue
+        runs.setdefault(algo, []).append(entry)
+    return dict(sorted(runs.items(), key=lambda item: (ALGO_ORDER + (item[0],)).index(item[0])
+                       if item[0] in ALGO_ORDER else len(ALGO_ORDER)))
+
+
+def _curve(entry: dict) -> list[dict]:
+    state = entry["state"] or {}
+    return state.get("curve", [])
+
+
+def _episodes(entry: dict) -> list[dict]:
+    state = entry["state"] or {}
+    return state.get("episodes", [])
+
+
+def summarize(folder: pathlib.Path) -> dict:
+    """Per-algorithm figures of the table (IQM and CI of final returns, speed, time-to-threshold...)."""
+    meta = json.loads((folder / "meta.json").read_text())
+    runs = load_runs(folder)
+    reached = [max((p["timesteps"] for p in _curve(e)), default=0) for entries in runs.values() for e in entries]
+    matched = min(reached) if reached else 0
+    summary = {"env_id": meta["protocol"]["env_id"], "threshold": meta["protocol"]["threshold"], "matched_timesteps": matched,
+               "algos": {}}
+    for algo, entries in runs.items():
+        finished = [e["result"] for e in entries if e["result"] is not None]
+        row: dict = {"runs": len(entries), "finished": len(finished)}
+        if finished:
+            finals = np.array([r["final_mean_return"] for r in finished])
+            row["final_iqm"], row["final_ci_low"], row["final_ci_high"] = iqm_interval(finals)
+            row["final_mean"], row["final_std"] = float(finals.mean()), float(finals.std())
+            row["timesteps"] = min(r["timesteps"] for r in finished)
+            row["steps_per_second"] = float(np.mean([r["steps_per_second"] for r in finished]))
+            row["peak_memory_mb"] = float(max(r["peak_memory_mb"] for r in finished))
+            hits = [r["threshold_timesteps"] for r in finished if r["threshold_timesteps"] is not None]
+            row["threshold_reached"] = len(hits)
+            row["threshold_median_timesteps"] = float(np.median(hits)) if hits else None
+        at_matched = [next((p["mean_return"] for p in _curve(e) if p["timesteps"] >= matched), None) for e in entries]
+        at_matched = np.array([x for x in at_matched if x is not None])
+        if len(at_matched) and matched > 0:
+            row["matched_iqm"], row["matched_ci_low"], row["matched_ci_high"] = iqm_interval(at_matched)
+        summary["algos"][algo] = row
+    speeds = {algo: row.get("steps_per_second") for algo, row in summary["algos"].items()}
+    if speeds.get("hmfp"):
+        summary["speed_ratios"] = {f"hmfp/{algo}": speeds["hmfp"] / speed for algo, speed in speeds.items()
+                                   if algo != "hmfp" and speed}
+    return summary
+
+
+def _fmt(value, digits: int = 1) -> str:
+    return "—" if value is None else f"{value:,.{digits}f}"
+
+
+def markdown_table(summary: dict) -> str:
+    """The report's table: final return IQM [95% CI], mean ± std, matched-steps IQM, speed, threshold, memory."""
+    threshold = summary["threshold"]
+    lines = [
+        f"| algorithm | runs finished | env steps | final return IQM [95% CI] | final mean ± std | "
+        f"eval IQM at {summary['matched_timesteps']:,} steps | steps to {_fmt(threshold, 0)} (median, reached) | "
+        f"env steps/s | peak memory (MiB) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for algo, row in summary["algos"].items():
+        final = (f"{_fmt(row.get('final_iqm'))} [{_fmt(row.get('final_ci_low'))}, {_fmt(row.get('final_ci_high'))}]"
+                 if "final_iqm" in row else "—")
+        mean = f"{_fmt(row.get('final_mean'))} ± {_fmt(row.get('final_std'))}" if "final_mean" in row else "—"
+        matched = (f"{_fmt(row.get('matched_iqm'))} [{_fmt(row.get('matched_ci_low'))}, {_fmt(row.get('matched_ci_high'))}]"
+                   if "matched_iqm" in row else "—")
+        hit = (f"{_fmt(row.get('threshold_median_timesteps'), 0)} ({row['threshold_reached']}/{row['finished']})"
+               if "threshold_reached" in row else "—")
+        lines.append(f"| {algo} | {row['finished']}/{row['runs']} | {_fmt(row.get('timesteps'), 0)} | {final} | {mean} | "
+                     f"{matched} | {hit} | {_fmt(row.get('steps_per_second'), 0)} | {_fmt(row.get('peak_memory_mb'), 0)} |")
+    ratios = summary.get("speed_ratios", {})
+    if ratios:
+        lines.append("")
+        lines.append("Speed ratios (env steps/s, measured in this benchmark): "
+                     + ", ".join(f"{name} = {ratio:.2f}" for name, ratio in ratios.items()))
+    return "\n".join(lines)
+
+
+def _band(ax, entries: list[dict], x_key: str, label: str) -> None:
+    curves = [_curve(e) for e in entries if _curve(e)]
+    if not curves:
+        return
+    length = min(len(c) for c in curves)
+    x = np.mean([[p[x_key] for p in c[:length]] for c in curves], axis=0)
+    y = np.array([[p["mean_return"] for p in c[:length]] for c in curves])
+    mean, std = y.mean(0), y.std(0)
+    ax.plot(x, mean, label=f"{label} (n={len(curves)})")
+    ax.fill_between(x, mean - std, mean + std, alpha=0.2)
+
+
+def figures(folder: pathlib.Path) -> list[pathlib.Path]:
+    """Return-vs-steps and return-vs-wall-clock (mean ± std band per algorithm), and the paper's four panels per algorithm."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    meta = json.loads((folder / "meta.json").read_text())
+    env_id = meta["protocol"]["env_id"]
+    runs = load_runs(folder)
+    written = []
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for algo, entries in runs.items():
+        _band(axes[0], entries, "timesteps", algo)
+        _band(axes[1], entries, "train_seconds", algo)
+    for ax, xlabel in zip(axes, ["env steps", "training wall-clock (s)"]):
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("deterministic eval return")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.suptitle(f"{env_id}: evaluation return (mean ± std over seeds)")
+    fig.tight_layout()
+    path = folder / "returns.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    written.append(path)
+
+    for algo, entries in runs.items():
+        fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+        loss_label = "critic loss"
+        for entry in entries:
+            episodes = _episodes(entry)
+            if not episodes:
+                continue
+            x = [e["episode"] for e in episodes]
+            axes[0, 0].plot(x, [e["reward"] for e in episodes], lw=0.5, label=entry["name"])
+            axes[0, 1].plot(x, [e["avg100_reward"] for e in episodes], label=entry["name"])
+            losses = [(e["episode"], e["critic_loss"]) for e in episodes if e["critic_loss"] is not None]
+            if losses:
+                axes[1, 0].plot(*zip(*losses), lw=0.7, label=entry["name"])
+                if next(e["critic_loss_key"] for e in episodes if e["critic_loss_key"]) == "train/value_loss":
+                    loss_label = "value loss (no Q-critic)"
+            velocities = [(e["episode"], e["mean_velocity"]) for e in episodes if e["mean_velocity"] is not None]
+            if velocities:
+                axes[1, 1].plot(*zip(*velocities), lw=0.5, label=entry["name"])
+        titles = ["A) reward per episode", "B) average reward (100 episodes)", f"C) {loss_label} per episode",
+                  "D) mean hull velocity per episode (m/s, obs[2] / 0.12)"]
+        for ax, title in zip(axes.flat, titles):
+            ax.set_title(title)
+            ax.set_xlabel("training episode")
+            ax.grid(alpha=0.3)
+        axes[1, 0].set_yscale("log")
+        axes[0, 0].legend(fontsize=7)
+        fig.suptitle(f"{algo} on {env_id}: the paper's per-episode curves")
+        fig.tight_layout()
+        path = folder / f"episodes_{algo}.png"
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def write_report(folder: str | pathlib.Path) -> str:
+    """Rebuild ``report.md``, ``summary.json`` and the figures of a benchmark folder; return the markdown."""
+    folder = pathlib.Path(folder)
+    if not (folder / "meta.json").exists():
+        raise FileNotFoundError(f"{folder} is not a benchmark folder (no meta.json)")
+    meta = json.loads((folder / "meta.json").read_text())
+    summary = summarize(folder)
+    table = markdown_table(summary)
+    images = figures(folder)
+    last = meta["commands"][-1]
+    machine = last["machine"]
+    text = "\n".join([
+        f"# Benchmark: {summary['env_id']}",
+        "",
+        f"Command: `{last['command']}`  ",
+        f"Date: {last['date']}; machine: {machine['cpu']}, {machine['cores']} cores, "
+        f"{machine['torch_threads_per_run']} torch thread per run; commit {machine['commit'][:10]}"
+        f"{' (with uncommitted changes)' if machine['uncommitted_changes'] else ''}.  ",
+        "Versions: " + ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v) + ".",
+        "",
+        f"Protocol: deterministic evaluation on a separate env every {meta['protocol']['eval_freq']:,} env steps "
+        f"({meta['protocol']['eval_episodes']} episodes), final evaluation over {meta['protocol']['final_eval_episodes']} "
+        "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
+        "Training wall-clock excludes evaluation and checkpoint time.",
+        "",
+        table,
+        "",
+        *[f"![{image.stem}]({image.name})" for image in images],
+        "",
+    ])
+    (folder / "report.md").write_text(text)
+    (folder / "summary.json").write_text(json.dumps(summary, indent=1))
+    return text

@@ -1,0 +1,244 @@
+"""
+One benchmark run (algorithm, env, seed) under the protocol of BENCHMARK.md, resumable after a kill.
+
+The model, its envs and its hyperparameters come from rl-zoo's ``ExperimentManager`` (HMFP with
+``hyperparams/hmfp.yml``, the others with the configs shipped in ``rl_zoo3``), exactly as
+``python -m sb3_hmfp.train`` would build them. This module adds the protocol: a separate deterministic
+evaluation env every ``eval_freq`` steps, a checkpoint at every evaluation, and a final evaluation.
+
+Layout of a run folder::
+
+    <run>/checkpoint/model.zip, replay_buffer.pkl, <env>/vecnormalize.pkl, state.json   (latest checkpoint)
+    <run>/progress.json                                                                 (for the progress display)
+    <run>/result.json, episodes.csv, curve.csv                                          (once finished)
+"""
+
+import argparse
+import csv
+import dataclasses
+import json
+import os
+import pathlib
+import resource
+import shutil
+import time
+from typing import Any
+
+import numpy as np
+
+from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
+
+#: First-evaluation thresholds for time-to-threshold ("solved" levels; Pendulum's is a common target).
+THRESHOLDS = {
+    "BipedalWalker-v3": 300.0,
+    "BipedalWalkerHardcore-v3": 300.0,
+    "LunarLanderContinuous-v3": 200.0,
+    "Pendulum-v1": -200.0,
+    "MountainCarContinuous-v0": 90.0,
+}
+#: Envs whose observation holds the hull velocity (index, scale): see ``sb3_hmfp.callbacks``.
+VELOCITY = {"BipedalWalker-v3": WALKER_VELOCITY, "BipedalWalkerHardcore-v3": WALKER_VELOCITY}
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """
+    What one run is.
+
+    :param algo: rl-zoo algorithm name (``hmfp``, ``ppo``, ``ddpg``, ``td3``, ``sac``, ...)
+    :param env_id: Gymnasium id
+    :param seed: seed of the run (training envs, model; evaluation env: ``seed + 10_000``)
+    :param n_timesteps: training budget in env steps
+    :param eval_freq: evaluate (and checkpoint) every this many env steps
+    :param eval_episodes: episodes of each periodic evaluation
+    :param final_eval_episodes: episodes of the final evaluation
+    :param threshold: return whose first reach gives time-to-threshold (None: not measured)
+    :param config: yml config for HMFP (None: the project's ``hyperparams/hmfp.yml``)
+    """
+
+    algo: str
+    env_id: str
+    seed: int
+    n_timesteps: int
+    eval_freq: int = 25_000
+    eval_episodes: int = 10
+    final_eval_episodes: int = 100
+    threshold: float | None = None
+    config: str | None = None
+
+    @property
+    def name(self) -> str:
+        return f"{self.algo}_seed{self.seed}"
+
+
+def _write_json(path: pathlib.Path, data: Any) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1))
+    os.replace(tmp, path)
+
+
+def _write_csv(path: pathlib.Path, rows: list[dict]) -> None:
+    tmp = path.with_suffix(".csv.tmp")
+    with open(tmp, "w", newline="") as file:
+        if rows:
+            writer = csv.DictWriter(file, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+    os.replace(tmp, path)
+
+
+def peak_memory_mb() -> float:
+    """Peak resident memory of this process, in MiB."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def latest_checkpoint(run_dir: pathlib.Path) -> pathlib.Path | None:
+    """The run's complete checkpoint folder (a kill during a save leaves the previous one in ``.old``)."""
+    for name in ("checkpoint", "checkpoint.old"):
+        if (run_dir / name / "state.json").exists():
+            return run_dir / name
+    return None
+
+
+def read_state(run_dir: pathlib.Path) -> dict | None:
+    checkpoint = latest_checkpoint(run_dir)
+    return None if checkpoint is None else json.loads((checkpoint / "state.json").read_text())
+
+
+def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path | None):
+    from rl_zoo3.exp_manager import ExperimentManager
+
+    from sb3_hmfp.config import DEFAULT_HYPERPARAMS
+    from sb3_hmfp.zoo import register
+
+    register()
+    config = (spec.config or str(DEFAULT_HYPERPARAMS)) if spec.algo == "hmfp" else None
+    args = argparse.Namespace(**dataclasses.asdict(spec))
+    return ExperimentManager(
+        args, spec.algo, spec.env_id, str(run_dir / "zoo"), n_timesteps=spec.n_timesteps, eval_freq=-1, save_freq=-1,
+        trained_agent=str(checkpoint / "model.zip") if checkpoint else "", seed=spec.seed, verbose=0, device="cpu",
+        config=config, log_interval=-1,
+    )
+
+
+def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
+    """
+    Train, evaluate and checkpoint one run until ``spec.n_timesteps``; resume from its checkpoint
+    if one exists; skip it if it already finished at that budget.
+
+    :param spec: the run
+    :param folder: the benchmark folder (the run lives in ``folder / spec.name``)
+    :return: the run's result (also in ``result.json``)
+    """
+    import torch as th
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import sync_envs_normalization
+
+    th.set_num_threads(1)
+    run_dir = pathlib.Path(folder) / spec.name
+    run_dir.mkdir(parents=True, exist_ok=True)
+    result_path = run_dir / "result.json"
+    if result_path.exists():
+        result = json.loads(result_path.read_text())
+        if result["timesteps"] >= spec.n_timesteps:
+            return result
+
+    checkpoint = latest_checkpoint(run_dir)
+    state = read_state(run_dir) or {"train_seconds": 0.0, "curve": [], "episodes": []}
+    experiment = _experiment(spec, run_dir, checkpoint)
+    model, _ = experiment.setup_experiment()
+    eval_env = experiment.create_envs(1, eval_env=True)
+    eval_env.seed(spec.seed + 10_000)
+    metrics = EpisodeMetricsCallback(velocity=VELOCITY.get(spec.env_id))
+    metrics.episodes = state["episodes"]
+
+    def evaluate(n_episodes: int) -> tuple[float, float, list[float]]:
+        sync_envs_normalization(model.get_env(), eval_env)
+        returns, _ = evaluate_policy(model, eval_env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True)
+        return float(np.mean(returns)), float(np.std(returns)), [float(r) for r in returns]
+
+    def save_checkpoint() -> None:
+        tmp = run_dir / "checkpoint.tmp"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        model.save(tmp / "model.zip")
+        if hasattr(model, "save_replay_buffer"):
+            model.save_replay_buffer(tmp / "replay_buffer.pkl")
+        vec_normalize = model.get_vec_normalize_env()
+        if vec_normalize is not None:
+            (tmp / spec.env_id).mkdir()
+            vec_normalize.save(str(tmp / spec.env_id / "vecnormalize.pkl"))
+        _write_json(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
+        current, old = run_dir / "checkpoint", run_dir / "checkpoint.old"
+        shutil.rmtree(old, ignore_errors=True)
+        if current.exists():
+            current.rename(old)
+        tmp.rename(current)
+        shutil.rmtree(old, ignore_errors=True)
+
+    clock = {"start": time.time(), "steps_at_start": int(model.num_timesteps)}
+
+    def progress(status: str) -> None:
+        last = state["curve"][-1] if state["curve"] else None
+        trained = model.num_timesteps - clock["steps_at_start"]
+        seconds = time.time() - clock["start"]
+        _write_json(run_dir / "progress.json", {
+            "run": spec.name, "status": status, "timesteps": int(model.num_timesteps), "n_timesteps": spec.n_timesteps,
+            "last_eval": None if last is None else last["mean_return"],
+            "steps_per_second": trained / seconds if seconds > 0 and trained > 0 else None,
+        })
+
+    class ProtocolCallback(BaseCallback):
+        """Evaluate and checkpoint every ``eval_freq`` env steps; training time excludes both."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_eval = (model.num_timesteps // spec.eval_freq + 1) * spec.eval_freq
+            self.segment_start = time.time()
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_eval:
+                state["train_seconds"] += time.time() - self.segment_start
+                mean, std, _ = evaluate(spec.eval_episodes)
+                state["curve"].append({"timesteps": int(self.num_timesteps), "train_seconds": round(state["train_seconds"], 2),
+                                       "mean_return": mean, "std_return": std})
+                save_checkpoint()
+                progress("running")
+                self.next_eval += spec.eval_freq
+                self.segment_start = time.time()
+            return True
+
+        def _on_training_end(self) -> None:
+            state["train_seconds"] += time.time() - self.segment_start
+
+    progress("running")
+    protocol = ProtocolCallback()
+    remaining = spec.n_timesteps - model.num_timesteps
+    if remaining > 0:
+        model.learn(remaining, callback=CallbackList([metrics, protocol, *experiment.callbacks]),
+                    reset_num_timesteps=checkpoint is None, log_interval=1000)
+    save_checkpoint()
+    mean, std, returns = evaluate(spec.final_eval_episodes)
+    reached = [point for point in state["curve"] if spec.threshold is not None and point["mean_return"] >= spec.threshold]
+    result = {
+        "spec": dataclasses.asdict(spec),
+        "timesteps": int(model.num_timesteps),
+        "train_seconds": round(state["train_seconds"], 2),
+        "steps_per_second": model.num_timesteps / state["train_seconds"] if state["train_seconds"] > 0 else None,
+        "final_mean_return": mean,
+        "final_std_return": std,
+        "final_returns": returns,
+        "threshold": spec.threshold,
+        "threshold_timesteps": reached[0]["timesteps"] if reached else None,
+        "threshold_seconds": reached[0]["train_seconds"] if reached else None,
+        "peak_memory_mb": round(peak_memory_mb(), 1),
+        "critic_loss_key": next((e["critic_loss_key"] for e in state["episodes"] if e["critic_loss_key"]), None),
+    }
+    _write_csv(run_dir / "curve.csv", state["curve"])
+    _write_csv(run_dir / "episodes.csv", state["episodes"])
+    _write_json(result_path, result)
+    progress("finished")
+    model.get_env().close()
+    eval_env.close()
+    return result

@@ -1,0 +1,145 @@
+"""
+A benchmark: every (algorithm, seed) of one env under one protocol, run in parallel processes,
+resumable, with its metadata; the report is built from the folder afterwards.
+"""
+
+import concurrent.futures
+import dataclasses
+import json
+import multiprocessing
+import os
+import pathlib
+import platform
+import subprocess
+import sys
+import time
+from importlib import metadata
+
+from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, run
+from sb3_hmfp.zoo.cli import UsageError, check_algo, check_config_entry, check_env, config_path
+
+#: What must be the same for two commands to share a results folder (budget, algos and seeds may grow).
+PROTOCOL_KEYS = ("env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold")
+
+PACKAGES = ("sb3-hmfp", "stable-baselines3", "rl-zoo3", "torch", "gymnasium", "numpy", "optuna", "rliable", "box2d")
+
+
+def machine_info() -> dict:
+    """CPU model, cores, torch threads, library versions and the git commit."""
+    cpu = platform.processor()
+    try:
+        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    versions = {}
+    for package in PACKAGES:
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            versions[package] = None
+    root = pathlib.Path(__file__).resolve().parents[2]
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                                    capture_output=True, text=True).stdout.strip())
+    except OSError:
+        commit, dirty = "", False
+    return {"cpu": cpu, "cores": os.cpu_count(), "torch_threads_per_run": 1, "python": platform.python_version(),
+            "platform": platform.platform(), "versions": versions, "commit": commit, "uncommitted_changes": dirty}
+
+
+def make_specs(env_id: str, algos: list[str], seeds: list[int], n_timesteps: int, eval_freq: int, eval_episodes: int,
+               final_eval_episodes: int, threshold: float | None) -> list[RunSpec]:
+    """Check the request and return its runs (same seeds for every algorithm)."""
+    check_env(env_id, [])
+    for algo in algos:
+        check_algo(algo)
+        path = config_path(algo, None)
+        if path is not None:
+            check_config_entry(path, env_id)
+    if threshold is None:
+        threshold = THRESHOLDS.get(env_id)
+    return [RunSpec(algo, env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, threshold)
+            for algo in algos for seed in seeds]
+
+
+def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> dict:
+    """
+    Create or re-open the benchmark folder's ``meta.json``.
+
+    :raises UsageError: when the folder holds a benchmark made under another protocol
+    """
+    protocol = {key: getattr(specs[0], key) for key in PROTOCOL_KEYS}
+    meta_path = folder / "meta.json"
+    if meta_path.exists():
+        meta = json.loads(meta_path.read_text())
+        differences = [f"{key}: {meta['protocol'].get(key)!r} there, {value!r} here"
+                       for key, value in protocol.items() if meta["protocol"].get(key) != value]
+        if differences:
+            raise UsageError(f"{folder} holds a benchmark made by a different command ({'; '.join(differences)}); "
+                             "use another --output folder")
+    else:
+        folder.mkdir(parents=True, exist_ok=True)
+        meta = {"protocol": protocol, "commands": []}
+    meta["commands"].append({"command": command, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "machine": machine_info(),
+                             "algos": sorted({s.algo for s in specs}), "seeds": sorted({s.seed for s in specs}),
+                             "n_timesteps": specs[0].n_timesteps})
+    meta["runs"] = sorted(set(meta.get("runs", [])) | {s.name for s in specs})
+    meta_path.write_text(json.dumps(meta, indent=1))
+    return meta
+
+
+def _format_eta(seconds: float | None) -> str:
+    if seconds is None:
+        return "?"
+    return f"{seconds / 60:.0f} min" if seconds >= 60 else f"{seconds:.0f} s"
+
+
+def progress_lines(folder: pathlib.Path, specs: list[RunSpec]) -> list[str]:
+    """One line per run: steps done, latest evaluation, speed and ETA (from each run's ``progress.json``)."""
+    lines = []
+    for spec in specs:
+        path = folder / spec.name / "progress.json"
+        if not path.exists():
+            lines.append(f"{spec.name:>16}: waiting")
+            continue
+        try:
+            progress = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            continue
+        speed = progress.get("steps_per_second")
+        eta = max(spec.n_timesteps - progress["timesteps"], 0) / speed if speed else None
+        last = progress.get("last_eval")
+        lines.append(f"{spec.name:>16}: {progress['timesteps']:>9,}/{spec.n_timesteps:,} steps  "
+                     f"last eval {'—' if last is None else f'{last:8.1f}'}  "
+                     f"{'' if not speed else f'{speed:6.0f} steps/s'}  "
+                     f"{'done' if progress['status'] == 'finished' else 'ETA ' + _format_eta(eta)}")
+    return lines
+
+
+def run_suite(folder: str | pathlib.Path, specs: list[RunSpec], n_jobs: int = 1, command: str = "",
+              refresh_seconds: float = 30.0, show=print) -> list[dict]:
+    """
+    Run every spec (resuming unfinished ones, skipping finished ones) in ``n_jobs`` processes and show progress.
+
+    :return: the runs' results
+    """
+    folder = pathlib.Path(folder)
+    check_folder(folder, specs, command or " ".join(sys.argv))
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=n_jobs, mp_context=context, max_tasks_per_child=1) as pool:
+        futures = {pool.submit(run, spec, folder): spec for spec in specs}
+        pending = set(futures)
+        while pending:
+            done, pending = concurrent.futures.wait(pending, timeout=refresh_seconds)
+            for future in done:
+                future.result()  # a failed run stops the benchmark with its own error
+            show("\n".join([time.strftime("%H:%M:%S"), *progress_lines(folder, specs)]))
+    return [json.loads((folder / spec.name / "result.json").read_text()) for spec in specs]
+
+
+def spec_from_dict(data: dict) -> RunSpec:
+    return RunSpec(**{field.name: data[field.name] for field in dataclasses.fields(RunSpec) if field.name in data})

@@ -1,0 +1,82 @@
+"""Callbacks for HMFP and its peers: the paper's per-episode curves."""
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+#: BipedalWalker's observation[2] is 0.3 * hull_velocity_x * (VIEWPORT_W / SCALE) / FPS = 0.12 * v_x,
+#: with v_x the hull's horizontal velocity in Box2D world units (metres) per second.
+WALKER_VELOCITY = (2, 0.3 * (600 / 30.0) / 50)
+
+#: The logged key that stands for the critic loss, per algorithm family (PPO has no Q-critic: its value loss).
+CRITIC_LOSS_KEYS = ("train/critic_loss", "train/value_loss")
+
+
+class EpisodeMetricsCallback(BaseCallback):
+    """
+    Record, for every finished training episode, the paper's curves: episode reward, the average
+    reward of the last 100 episodes, the critic loss (the last logged ``train/critic_loss``; for
+    algorithms without a Q-critic, ``train/value_loss``, labelled as such), and the mean and maximum
+    hull velocity over the episode (from the raw observation).
+
+    :param velocity: (index, scale) such that ``raw_obs[index] / scale`` is the forward velocity in m/s;
+        None when the env has no such component
+    :param verbose: verbosity
+    """
+
+    def __init__(self, velocity: tuple[int, float] | None = None, verbose: int = 0):
+        super().__init__(verbose)
+        self.velocity = velocity
+        self.episodes: list[dict] = []
+        self._loss: tuple[str, float] | None = None
+        self._velocity_sums: np.ndarray | None = None
+        self._velocity_max: np.ndarray | None = None
+        self._steps: np.ndarray | None = None
+
+    def _on_training_start(self) -> None:
+        n_envs = self.training_env.num_envs
+        self._velocity_sums, self._velocity_max, self._steps = np.zeros(n_envs), np.full(n_envs, -np.inf), np.zeros(n_envs)
+
+    def _raw_observations(self) -> np.ndarray:
+        vec_normalize = self.model.get_vec_normalize_env()
+        return vec_normalize.get_original_obs() if vec_normalize is not None else self.locals["new_obs"]
+
+    def _on_step(self) -> bool:
+        for key in CRITIC_LOSS_KEYS:
+            if key in self.model.logger.name_to_value:
+                self._loss = (key, float(self.model.logger.name_to_value[key]))
+                break
+        dones, infos = self.locals["dones"], self.locals["infos"]
+        if self.velocity is not None:
+            index, scale = self.velocity
+            observations = self._raw_observations().copy()
+            for i, done in enumerate(dones):
+                if done and infos[i].get("terminal_observation") is not None:
+                    terminal = infos[i]["terminal_observation"]
+                    vec_normalize = self.model.get_vec_normalize_env()
+                    observations[i] = vec_normalize.unnormalize_obs(terminal) if vec_normalize is not None else terminal
+            speed = observations[:, index] / scale
+            self._velocity_sums += speed
+            self._velocity_max = np.maximum(self._velocity_max, speed)
+        self._steps += 1
+        for i, done in enumerate(dones):
+            if not done or "episode" not in infos[i]:
+                continue
+            reward = float(infos[i]["episode"]["r"])
+            recent = [episode["reward"] for episode in self.episodes[-99:]] + [reward]
+            record = {
+                "episode": len(self.episodes) + 1,
+                "timesteps": int(self.num_timesteps),
+                "reward": reward,
+                "length": int(infos[i]["episode"]["l"]),
+                "avg100_reward": float(np.mean(recent)),
+                "critic_loss": None if self._loss is None else self._loss[1],
+                "critic_loss_key": None if self._loss is None else self._loss[0],
+                "mean_velocity": None,
+                "max_velocity": None,
+            }
+            if self.velocity is not None:
+                record["mean_velocity"] = float(self._velocity_sums[i] / max(self._steps[i], 1))
+                record["max_velocity"] = float(self._velocity_max[i])
+            self.episodes.append(record)
+            self._velocity_sums[i], self._velocity_max[i], self._steps[i] = 0.0, -np.inf, 0
+        return True
