@@ -165,7 +165,7 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
             losses = [(e["episode"], e["critic_loss"]) for e in episodes if e["critic_loss"] is not None]
             if losses:
                 axes[1, 0].plot(*zip(*losses), lw=0.7, label=entry["name"])
-                if next(e["critic_loss_key"] for e in episodes if e["critic_loss_key"]) == "train/value_loss":
+                if (entry["result"] or {}).get("critic_loss_key") == "train/value_loss":
                     loss_label = "value loss (no Q-critic)"
             velocities = [(e["episode"], e["mean_velocity"]) for e in episodes if e["mean_velocity"] is not None]
             if velocities:

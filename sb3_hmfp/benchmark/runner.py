@@ -233,7 +233,8 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         "threshold_timesteps": reached[0]["timesteps"] if reached else None,
         "threshold_seconds": reached[0]["train_seconds"] if reached else None,
         "peak_memory_mb": round(peak_memory_mb(), 1),
-        "critic_loss_key": next((e["critic_loss_key"] for e in state["episodes"] if e["critic_loss_key"]), None),
+        # Algorithms without a Q-critic (PPO, A2C...) report their value loss in the critic-loss panel.
+        "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
     }
     _write_csv(run_dir / "curve.csv", state["curve"])
     _write_csv(run_dir / "episodes.csv", state["episodes"])

@@ -1,0 +1,122 @@
+"""The benchmark command: a tiny benchmark, kill-and-resume, the report subcommand, bad input."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from sb3_hmfp import HMFP
+from sb3_hmfp.benchmark.__main__ import main as benchmark_main
+from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
+
+TINY = ["--env", "Pendulum-v1", "--algos", "hmfp", "ppo", "--seeds", "0", "1", "--n-timesteps", "2048",
+        "--eval-freq", "1024", "--eval-episodes", "1", "--final-eval-episodes", "2", "--refresh", "1"]
+
+
+def table_of(report: str) -> str:
+    return "\n".join(line for line in report.splitlines() if line.startswith("|") or line.startswith("Speed ratios"))
+
+
+@pytest.fixture(scope="module")
+def tiny_benchmark(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("bench") / "pendulum"
+    benchmark_main([*TINY, "--n-jobs", "2", "--output", str(folder)])
+    return folder
+
+
+def test_tiny_benchmark_writes_results_table_and_figures(tiny_benchmark):
+    for name in ["meta.json", "report.md", "summary.json", "returns.png", "episodes_hmfp.png", "episodes_ppo.png"]:
+        assert (tiny_benchmark / name).exists(), name
+    for run in ["hmfp_seed0", "hmfp_seed1", "ppo_seed0", "ppo_seed1"]:
+        result = json.loads((tiny_benchmark / run / "result.json").read_text())
+        assert result["timesteps"] >= 2048 and len(result["final_returns"]) == 2
+        assert result["steps_per_second"] > 0 and result["peak_memory_mb"] > 0
+        assert (tiny_benchmark / run / "curve.csv").exists() and (tiny_benchmark / run / "episodes.csv").exists()
+    report = (tiny_benchmark / "report.md").read_text()
+    assert "| hmfp | 2/2 |" in report and "| ppo | 2/2 |" in report and "hmfp/ppo =" in report
+    meta = json.loads((tiny_benchmark / "meta.json").read_text())
+    machine = meta["commands"][0]["machine"]
+    assert machine["cores"] and machine["versions"]["stable-baselines3"] and "--n-jobs 2" in meta["commands"][0]["command"]
+    ppo = json.loads((tiny_benchmark / "ppo_seed0" / "result.json").read_text())
+    hmfp = json.loads((tiny_benchmark / "hmfp_seed0" / "result.json").read_text())
+    assert ppo["critic_loss_key"] == "train/value_loss" and hmfp["critic_loss_key"] == "train/critic_loss"
+
+
+def test_report_subcommand_rebuilds_the_same_table(tiny_benchmark, capsys):
+    before = (tiny_benchmark / "report.md").read_text()
+    (tiny_benchmark / "report.md").unlink()
+    benchmark_main(["report", str(tiny_benchmark)])
+    assert table_of((tiny_benchmark / "report.md").read_text()) == table_of(before)
+    assert table_of(capsys.readouterr().out) == table_of(before)
+
+
+def test_rerun_skips_finished_runs(tiny_benchmark):
+    stamp = os.path.getmtime(tiny_benchmark / "hmfp_seed0" / "result.json")
+    start = time.time()
+    benchmark_main([*TINY, "--output", str(tiny_benchmark)])
+    assert os.path.getmtime(tiny_benchmark / "hmfp_seed0" / "result.json") == stamp
+    assert time.time() - start < 60
+
+
+def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
+    folder = tmp_path / "bench"
+    command = [sys.executable, "-m", "sb3_hmfp.benchmark", "--env", "Pendulum-v1", "--algos", "hmfp", "--seeds", "0", "1",
+               "--n-timesteps", "4096", "--eval-freq", "1024", "--eval-episodes", "1", "--final-eval-episodes", "1",
+               "--n-jobs", "1", "--refresh", "1", "--output", str(folder)]
+    process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint_state = folder / "hmfp_seed1" / "checkpoint" / "state.json"
+    deadline = time.time() + 240
+    while time.time() < deadline and not checkpoint_state.exists():
+        time.sleep(0.5)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    assert (folder / "hmfp_seed0" / "result.json").exists() and not (folder / "hmfp_seed1" / "result.json").exists()
+    saved = json.loads(checkpoint_state.read_text())
+    finished_stamp = os.path.getmtime(folder / "hmfp_seed0" / "result.json")
+
+    subprocess.run(command, check=True, capture_output=True, timeout=300)
+    assert os.path.getmtime(folder / "hmfp_seed0" / "result.json") == finished_stamp
+    result = json.loads((folder / "hmfp_seed1" / "result.json").read_text())
+    state = json.loads((folder / "hmfp_seed1" / "checkpoint" / "state.json").read_text())
+    assert result["timesteps"] == 4096
+    assert state["curve"][: len(saved["curve"])] == saved["curve"]  # what was recorded before the kill is kept
+    assert [p["timesteps"] for p in state["curve"]] == [1024, 2048, 3072, 4096]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--env", "Pendulum-v1", "--algos", "hmpf"], "unknown --algo 'hmpf' (did you mean 'hmfp'"),
+        (["--env", "Pendulum-v9", "--algos", "hmfp"], "unknown --env 'Pendulum-v9'"),
+        (["--env", "Hopper-v5", "--algos", "hmfp"], "hmfp.yml has no entry for 'Hopper-v5'"),
+    ],
+)
+def test_bad_input(args, message, tmp_path, capsys):
+    with pytest.raises(SystemExit, match=message.replace("(", r"\(")):
+        benchmark_main([*args, "--n-timesteps", "1000", "--output", str(tmp_path / "x")])
+
+
+def test_folder_from_a_different_command_is_refused(tiny_benchmark):
+    with pytest.raises(SystemExit, match="holds a benchmark made by a different command.*eval_freq"):
+        benchmark_main([*TINY, "--eval-freq", "512", "--output", str(tiny_benchmark)])
+
+
+def test_report_on_a_folder_that_is_no_benchmark(tmp_path):
+    with pytest.raises(SystemExit, match="is not a benchmark folder"):
+        benchmark_main(["report", str(tmp_path)])
+
+
+def test_episode_metrics_record_walker_hull_velocity():
+    model = HMFP("MlpPolicy", "BipedalWalker-v3", n_steps=1600, batch_size=400, n_epochs=1, n_off_policy_updates=0, seed=0)
+    metrics = EpisodeMetricsCallback(velocity=WALKER_VELOCITY)
+    model.learn(3200, callback=metrics)
+    assert metrics.episodes, "episodes end within 1600 steps (time limit)"
+    for episode in metrics.episodes:
+        assert np.isfinite(episode["mean_velocity"]) and episode["max_velocity"] >= episode["mean_velocity"]
+        assert abs(episode["mean_velocity"]) < 20  # m/s: the observation was unscaled by 0.12, not left as is
+    assert metrics.episodes[-1]["avg100_reward"] == pytest.approx(np.mean([e["reward"] for e in metrics.episodes]))
