@@ -15,6 +15,7 @@ from optuna.trial import TrialState
 from postgres import postgres_server
 from sb3_hmfp import HMFP
 from sb3_hmfp.enjoy import main as enjoy_main
+from sb3_hmfp.record_video import main as record_main
 from sb3_hmfp.train import main as train_main
 from sb3_hmfp.zoo.cli import hide_password
 
@@ -46,6 +47,12 @@ def test_train_writes_rl_zoo_layout_enjoy_evaluates_and_i_continues(tmp_path, mo
     capsys.readouterr()
     enjoy_main(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", "logs", "--exp-id", "1", "--no-render", "-n", "400"])
     assert "Mean reward:" in capsys.readouterr().out
+
+    record_main(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", "logs", "--exp-id", "1", "-n", "50", "-o", "video"])
+    assert list((tmp_path / "video").glob("*.mp4")), "a headless video of the trained agent"
+    plot = subprocess.run([sys.executable, "-m", "rl_zoo3.plots.plot_train", "-a", "hmfp", "-e", "Pendulum-v1", "-f", "logs/"],
+                          env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True, text=True, timeout=120)
+    assert plot.returncode == 0, plot.stderr[-2000:]
 
     train_main(TINY_TRAIN + ["-i", str(run / "Pendulum-v1.zip")])
     assert "Loading replay buffer" in capsys.readouterr().out

@@ -1,0 +1,19 @@
+!!python/object/apply:collections.OrderedDict
+- - - algo
+    - hmfp
+  - - config
+    - null
+  - - env_id
+    - Pendulum-v1
+  - - eval_episodes
+    - 10
+  - - eval_freq
+    - 2500
+  - - final_eval_episodes
+    - 100
+  - - n_timesteps
+    - 30000
+  - - seed
+    - 2
+  - - threshold
+    - -200.0

@@ -1,0 +1,23 @@
+!!python/object/apply:collections.OrderedDict
+- - - batch_size
+    - 64
+  - - critic_learning_rate
+    - 0.002
+  - - gamma
+    - 0.98
+  - - learning_rate
+    - 0.001
+  - - learning_starts
+    - 1000
+  - - n_envs
+    - 4
+  - - n_off_policy_updates
+    - 256
+  - - n_steps
+    - 256
+  - - n_timesteps
+    - 50000.0
+  - - off_policy_batch_size
+    - 128
+  - - policy
+    - MlpPolicy
