@@ -143,3 +143,23 @@ def test_bad_input_gets_one_clear_line(args, message):
 def test_hide_password():
     assert hide_password("postgresql://me:pw@db.example:5432/optuna") == "postgresql://me:***@db.example:5432/optuna"
     assert hide_password("sqlite:///study.db") == "sqlite:///study.db"
+
+
+def _create_schema(url: str, start: float) -> None:
+    from sb3_hmfp.zoo.cli import ensure_rdb_schema
+
+    time.sleep(max(start - time.time(), 0))  # all workers hit the empty database at the same moment
+    ensure_rdb_schema(url)
+
+
+def test_workers_racing_to_create_the_schema_all_succeed():
+    import concurrent.futures
+    import multiprocessing
+
+    with postgres_server() as url:
+        start = time.time() + 3
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(4, mp_context=context) as pool:
+            for future in [pool.submit(_create_schema, url, start) for _ in range(4)]:
+                future.result()
+        assert optuna.get_all_study_summaries(storage=url) == []

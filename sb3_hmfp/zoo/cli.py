@@ -11,6 +11,8 @@ import difflib
 import importlib
 import inspect
 import pathlib
+import random
+import time
 from typing import Any
 
 import gymnasium as gym
@@ -125,6 +127,25 @@ def check_storage(storage: str) -> None:
         raise UsageError(f"--storage {shown}: cannot reach the database ({reason})") from None
     finally:
         engine.dispose()
+    ensure_rdb_schema(storage)
+
+
+def ensure_rdb_schema(storage: str, attempts: int = 10) -> None:
+    """
+    Create Optuna's tables in an empty database. Workers started together on a fresh database race to
+    create them (PostgreSQL then refuses the second ``CREATE TYPE``); the loser retries and finds them made.
+    """
+    import optuna
+    from sqlalchemy.exc import IntegrityError, OperationalError, ProgrammingError
+
+    for attempt in range(attempts):
+        try:
+            optuna.storages.RDBStorage(storage).remove_session()
+            return
+        except (IntegrityError, ProgrammingError, OperationalError):
+            if attempt == attempts - 1:
+                raise
+            time.sleep(0.2 + random.random())
 
 
 def _train_parser() -> argparse.ArgumentParser:
