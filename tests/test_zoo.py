@@ -74,12 +74,16 @@ def test_tiny_sweep_without_storage_keeps_its_trials_in_a_journal_file(tmp_path)
     assert len(trials) == 2 and all("n_off_policy_updates" in t.params for t in trials)
 
 
-def _two_workers(tmp_path: pathlib.Path, storage: str, study: str) -> None:
+def _two_workers(tmp_path: pathlib.Path, storage: str, study: str) -> str:
+    """Run two sweep workers on one study at the same time; return everything they printed."""
     command = SWEEP + ["--storage", storage, "--study-name", study, "--n-trials", "2"]
-    workers = [subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for _ in range(2)]
+    workers = [subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE) for _ in range(2)]
+    printed = ""
     for worker in workers:
-        _, err = worker.communicate(timeout=300)
+        out, err = worker.communicate(timeout=300)
         assert worker.returncode == 0, err.decode()[-2000:]
+        printed += out.decode() + err.decode()
+    return printed
 
 
 def test_two_workers_share_one_study_on_a_journal_file(tmp_path):
@@ -91,10 +95,17 @@ def test_two_workers_share_one_study_on_a_journal_file(tmp_path):
 
 def test_two_workers_share_one_study_on_postgresql(tmp_path):
     with postgres_server() as url:
-        _two_workers(tmp_path, url, "shared-pg")
+        url = url.replace("postgres@", "postgres:pw-SECRET@")  # the server trusts loopback: any password works
+        printed = _two_workers(tmp_path, url, "shared-pg")
         trials = complete_trials(url, "shared-pg")
         assert sorted(t.number for t in trials) == [0, 1, 2, 3]
         assert len({t._trial_id for t in trials}) == 4
+        # The password is never echoed: not on the console, not in the study, not in any file written.
+        study = optuna.load_study(study_name="shared-pg", storage=url)
+        assert "pw-SECRET" not in printed + str(study.user_attrs) + str([t.user_attrs for t in trials])
+        for path in tmp_path.rglob("*"):
+            if path.is_file():
+                assert b"pw-SECRET" not in path.read_bytes(), path
 
 
 def test_killed_sweep_keeps_its_trials_and_goes_on(tmp_path):

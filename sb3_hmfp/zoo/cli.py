@@ -10,6 +10,7 @@ import argparse
 import difflib
 import importlib
 import inspect
+import os
 import pathlib
 import random
 import time
@@ -130,6 +131,21 @@ def check_storage(storage: str) -> None:
     ensure_rdb_schema(storage)
 
 
+def move_password_to_environment(storage: str) -> str:
+    """
+    For a PostgreSQL URL with a password: put the password in ``PGPASSWORD`` (read by libpq) and return
+    the URL without it, so that nothing rl-zoo or Optuna prints, stores or pickles (the study's command,
+    the sweep report) holds the password. Other URLs are returned unchanged.
+    """
+    from sqlalchemy.engine import make_url
+
+    url = make_url(storage)
+    if url.get_backend_name() != "postgresql" or url.password is None:
+        return storage
+    os.environ["PGPASSWORD"] = str(url.password)
+    return url._replace(password=None).render_as_string(hide_password=False)
+
+
 def ensure_rdb_schema(storage: str, attempts: int = 10) -> None:
     """
     Create Optuna's tables in an empty database. Workers started together on a fresh database race to
@@ -189,6 +205,7 @@ def prepare_train_args(argv: list[str]) -> list[str]:
             argv += ["--storage", default_storage(args.log_folder, args.algo, args.env)]
         else:
             check_storage(args.storage)
+            argv[argv.index(args.storage)] = move_password_to_environment(args.storage)
         if args.study_name is None:
             argv += ["--study-name", f"{args.algo}_{args.env}"]
     return argv
