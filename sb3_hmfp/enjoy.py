@@ -7,15 +7,11 @@ mean return over the episodes finished within ``-n`` steps.
 
 import sys
 
-from sb3_hmfp.zoo.cli import UsageError, prepare_enjoy_args
+from sb3_hmfp.zoo.cli import command_line, prepare_enjoy_args
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        argv = prepare_enjoy_args(argv)
-    except UsageError as error:
-        raise SystemExit(f"error: {error}") from None
+    argv = command_line(prepare_enjoy_args, argv)
     from rl_zoo3.enjoy import enjoy
 
     sys.argv = ["sb3_hmfp.enjoy", *argv]

@@ -7,15 +7,11 @@ import os
 import runpy
 import sys
 
-from sb3_hmfp.zoo.cli import UsageError, prepare_enjoy_args
+from sb3_hmfp.zoo.cli import command_line, prepare_enjoy_args
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        argv = prepare_enjoy_args(argv)
-    except UsageError as error:
-        raise SystemExit(f"error: {error}") from None
+    argv = command_line(prepare_enjoy_args, argv)
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # no display needed
     sys.argv = ["sb3_hmfp.record_video", *argv]
     runpy.run_module("rl_zoo3.record_video", run_name="__main__")

@@ -9,15 +9,11 @@ under the study name ``<algo>_<env>``, so that running the same command again co
 
 import sys
 
-from sb3_hmfp.zoo.cli import UsageError, hide_password, prepare_train_args
+from sb3_hmfp.zoo.cli import command_line, hide_password, prepare_train_args
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        argv = prepare_train_args(argv)
-    except UsageError as error:
-        raise SystemExit(f"error: {error}") from None
+    argv = command_line(prepare_train_args, argv)
     import torch as th
     from rl_zoo3.train import train
 

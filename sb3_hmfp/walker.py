@@ -102,7 +102,9 @@ def train_walker(
         model.load_replay_buffer(checkpoints / f"hmfp_replay_buffer_{steps}_steps.pkl")
         print(f"Resuming from {path} ({steps} steps)")
     else:
-        model = HMFP(entry.get("policy", "MlpPolicy"), env, seed=seed, tensorboard_log=str(output / "tb"), verbose=verbose, **kwargs)
+        model = HMFP(
+            entry.get("policy", "MlpPolicy"), env, seed=seed, tensorboard_log=str(output / "tb"), verbose=verbose, **kwargs
+        )
 
     callbacks = [
         CheckpointCallback(
@@ -142,8 +144,10 @@ def train_walker(
         "seed": seed,
     }
     (output / "summary.json").write_text(json.dumps(summary, indent=2))
-    print(f"{env_id}: mean return {mean:.1f} +/- {std:.1f} over {final_eval_episodes} episodes "
-          f"after {model.num_timesteps} steps ({train_seconds:.0f} s); model saved to {output / 'hmfp_walker.zip'}")
+    print(
+        f"{env_id}: mean return {mean:.1f} +/- {std:.1f} over {final_eval_episodes} episodes "
+        f"after {model.num_timesteps} steps ({train_seconds:.0f} s); model saved to {output / 'hmfp_walker.zip'}"
+    )
     env.close()
     eval_env.close()
     return summary

@@ -1,5 +1,5 @@
-import sys
 import pathlib
+import sys
 
 import pytest
 import torch as th

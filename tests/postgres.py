@@ -52,8 +52,19 @@ def postgres_server() -> Iterator[str]:
 
     try:
         run(f"{bindir}/initdb", "-D", data, "-A", "trust", "-U", "postgres")
-        run(f"{bindir}/pg_ctl", "-D", data, "-l", os.path.join(root, "server.log"), "-w", "-t", "60",
-            "-o", f"-p {port} -k {root} -c listen_addresses=127.0.0.1", "start")
+        run(
+            f"{bindir}/pg_ctl",
+            "-D",
+            data,
+            "-l",
+            os.path.join(root, "server.log"),
+            "-w",
+            "-t",
+            "60",
+            "-o",
+            f"-p {port} -k {root} -c listen_addresses=127.0.0.1",
+            "start",
+        )
         try:
             run(f"{bindir}/createdb", "-h", "127.0.0.1", "-p", str(port), "-U", "postgres", "optuna")
             yield f"postgresql://postgres@127.0.0.1:{port}/optuna"

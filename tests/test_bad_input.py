@@ -3,9 +3,9 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from envs import CounterEnv
 from gymnasium import spaces
 
-from envs import CounterEnv
 from sb3_hmfp import HMFP
 
 
@@ -76,8 +76,15 @@ def test_n_critics_given_twice_differently():
 
 def test_schedules_are_accepted():
     model = HMFP(
-        "MlpPolicy", "Pendulum-v1", learning_rate=lambda p: 1e-3 * p, critic_learning_rate=lambda p: 2e-3 * p,
-        clip_range=lambda p: 0.2 * p, n_steps=64, batch_size=32, n_off_policy_updates=1, learning_starts=0,
+        "MlpPolicy",
+        "Pendulum-v1",
+        learning_rate=lambda p: 1e-3 * p,
+        critic_learning_rate=lambda p: 2e-3 * p,
+        clip_range=lambda p: 0.2 * p,
+        n_steps=64,
+        batch_size=32,
+        n_off_policy_updates=1,
+        learning_starts=0,
     )
     model.learn(128)
     assert model.policy.critic.optimizer.param_groups[0]["lr"] == pytest.approx(2e-3 * model._current_progress_remaining)

@@ -14,8 +14,26 @@ from sb3_hmfp import HMFP
 from sb3_hmfp.benchmark.__main__ import main as benchmark_main
 from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
 
-TINY = ["--env", "Pendulum-v1", "--algos", "hmfp", "ppo", "--seeds", "0", "1", "--n-timesteps", "2048",
-        "--eval-freq", "1024", "--eval-episodes", "1", "--final-eval-episodes", "2", "--refresh", "1"]
+TINY = [
+    "--env",
+    "Pendulum-v1",
+    "--algos",
+    "hmfp",
+    "ppo",
+    "--seeds",
+    "0",
+    "1",
+    "--n-timesteps",
+    "2048",
+    "--eval-freq",
+    "1024",
+    "--eval-episodes",
+    "1",
+    "--final-eval-episodes",
+    "2",
+    "--refresh",
+    "1",
+]
 
 
 def table_of(report: str) -> str:
@@ -65,9 +83,32 @@ def test_rerun_skips_finished_runs(tiny_benchmark):
 
 def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     folder = tmp_path / "bench"
-    command = [sys.executable, "-m", "sb3_hmfp.benchmark", "--env", "Pendulum-v1", "--algos", "hmfp", "--seeds", "0", "1",
-               "--n-timesteps", "4096", "--eval-freq", "1024", "--eval-episodes", "1", "--final-eval-episodes", "1",
-               "--n-jobs", "1", "--refresh", "1", "--output", str(folder)]
+    command = [
+        sys.executable,
+        "-m",
+        "sb3_hmfp.benchmark",
+        "--env",
+        "Pendulum-v1",
+        "--algos",
+        "hmfp",
+        "--seeds",
+        "0",
+        "1",
+        "--n-timesteps",
+        "4096",
+        "--eval-freq",
+        "1024",
+        "--eval-episodes",
+        "1",
+        "--final-eval-episodes",
+        "1",
+        "--n-jobs",
+        "1",
+        "--refresh",
+        "1",
+        "--output",
+        str(folder),
+    ]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint_state = folder / "hmfp_seed1" / "checkpoint" / "state.json"
     deadline = time.time() + 240

@@ -5,6 +5,7 @@ import os
 import gymnasium as gym
 import pandas as pd
 import pytest
+from envs import DictObsWrapper
 from stable_baselines3.common.callbacks import (
     CheckpointCallback,
     EvalCallback,
@@ -16,18 +17,33 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-from envs import DictObsWrapper
 from sb3_hmfp import HMFP
 
-TINY = dict(n_steps=32, batch_size=32, n_epochs=1, n_off_policy_updates=4, learning_starts=0, off_policy_batch_size=16, buffer_size=500)
+TINY = dict(
+    n_steps=32, batch_size=32, n_epochs=1, n_off_policy_updates=4, learning_starts=0, off_policy_batch_size=16, buffer_size=500
+)
 
 PPO_KEYS = [
-    "train/approx_kl", "train/clip_fraction", "train/clip_range", "train/entropy_loss", "train/explained_variance",
-    "train/learning_rate", "train/loss", "train/n_updates", "train/policy_gradient_loss", "train/value_loss", "train/std",
+    "train/approx_kl",
+    "train/clip_fraction",
+    "train/clip_range",
+    "train/entropy_loss",
+    "train/explained_variance",
+    "train/learning_rate",
+    "train/loss",
+    "train/n_updates",
+    "train/policy_gradient_loss",
+    "train/value_loss",
+    "train/std",
 ]
 HMFP_KEYS = [
-    "train/critic_loss", "train/actor_q", "train/off_policy_actor_loss", "train/n_off_policy_updates",
-    "train/replay_buffer_size", "train/critic_learning_rate", "train/actor_learning_rate",
+    "train/critic_loss",
+    "train/actor_q",
+    "train/off_policy_actor_loss",
+    "train/n_off_policy_updates",
+    "train/replay_buffer_size",
+    "train/critic_learning_rate",
+    "train/actor_learning_rate",
 ]
 
 

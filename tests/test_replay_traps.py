@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 import torch as th
+from envs import counter_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from envs import counter_env
 from sb3_hmfp import HMFP
 from sb3_hmfp.hmfp.policies import bound_action
 

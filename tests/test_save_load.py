@@ -8,7 +8,15 @@ from stable_baselines3.common.env_util import make_vec_env
 
 from sb3_hmfp import HMFP
 
-TINY = dict(n_steps=32, batch_size=32, n_epochs=2, n_off_policy_updates=8, learning_starts=0, off_policy_batch_size=16, buffer_size=1000)
+TINY = dict(
+    n_steps=32,
+    batch_size=32,
+    n_epochs=2,
+    n_off_policy_updates=8,
+    learning_starts=0,
+    off_policy_batch_size=16,
+    buffer_size=1000,
+)
 
 
 def trained(seed: int = 0, **kwargs) -> HMFP:
@@ -37,8 +45,18 @@ def test_round_trip_restores_networks_optimisers_and_hyperparameters(tmp_path):
         assert_same_state(getattr(model.policy, name).state_dict(), getattr(loaded.policy, name).state_dict())
     assert_same_state(model.policy.critic.optimizer.state_dict(), loaded.policy.critic.optimizer.state_dict())
     assert loaded.policy.critic_target is not loaded.policy.critic
-    for name in ["tau", "n_critics", "target_policy_noise", "critic_learning_rate", "mu_bound", "n_off_policy_updates",
-                 "off_policy_batch_size", "buffer_size", "_n_off_policy_updates", "num_timesteps"]:
+    for name in [
+        "tau",
+        "n_critics",
+        "target_policy_noise",
+        "critic_learning_rate",
+        "mu_bound",
+        "n_off_policy_updates",
+        "off_policy_batch_size",
+        "buffer_size",
+        "_n_off_policy_updates",
+        "num_timesteps",
+    ]:
         assert getattr(loaded, name) == getattr(model, name), name
     assert len(loaded.policy.critic.q_networks) == 2
 

@@ -83,7 +83,9 @@ def test_critic_step_lowers_the_td_error_on_its_batch():
 
     def td_error() -> float:
         with th.no_grad():
-            next_q = model.policy.critic_target(batch.next_observations, model.policy.target_critic_action(batch.next_observations))
+            next_q = model.policy.critic_target(
+                batch.next_observations, model.policy.target_critic_action(batch.next_observations)
+            )
             target = batch.rewards + (1 - batch.dones) * model.gamma * next_q[0]
             return float(((model.policy.critic(batch.observations, batch.actions)[0] - target) ** 2).mean())
 
@@ -128,7 +130,9 @@ def test_without_off_policy_updates_the_step_is_sb3_ppo(n_off_policy_updates, sa
     equal = [th.equal(hmfp_params[name], param) for name, param in ppo.policy.named_parameters()]
     assert all(equal) == same
     if same:
-        assert hmfp.logger.name_to_value["train/policy_gradient_loss"] == ppo.logger.name_to_value["train/policy_gradient_loss"]
+        assert (
+            hmfp.logger.name_to_value["train/policy_gradient_loss"] == ppo.logger.name_to_value["train/policy_gradient_loss"]
+        )
 
 
 def test_ppo_optimizer_covers_exactly_the_actor_and_value_head():

@@ -13,22 +13,44 @@ from sb3_hmfp.walker import main, train_walker
 @pytest.fixture
 def tiny_config(tmp_path):
     path = tmp_path / "hmfp.yml"
-    entry = dict(n_timesteps=512, policy="MlpPolicy", n_envs=2, normalize="dict(norm_obs=True, norm_reward=False)",
-                 n_steps=64, batch_size=64, n_off_policy_updates=4, learning_starts=0, learning_rate="lin_1e-3",
-                 policy_kwargs="dict(net_arch=dict(pi=[32], vf=[32], qf=[32]), activation_fn=nn.ReLU)")
+    entry = dict(
+        n_timesteps=512,
+        policy="MlpPolicy",
+        n_envs=2,
+        normalize="dict(norm_obs=True, norm_reward=False)",
+        n_steps=64,
+        batch_size=64,
+        n_off_policy_updates=4,
+        learning_starts=0,
+        learning_rate="lin_1e-3",
+        policy_kwargs="dict(net_arch=dict(pi=[32], vf=[32], qf=[32]), activation_fn=nn.ReLU)",
+    )
     path.write_text(yaml.safe_dump({"Pendulum-v1": entry}))
     return path
 
 
 def test_trains_evaluates_saves_and_resumes(tmp_path, tiny_config, capsys):
     output = tmp_path / "run"
-    common = dict(env_id="Pendulum-v1", hyperparams=tiny_config, eval_freq=256, eval_episodes=1,
-                  final_eval_episodes=2, save_freq=256, progress_bar=False)
+    common = dict(
+        env_id="Pendulum-v1",
+        hyperparams=tiny_config,
+        eval_freq=256,
+        eval_episodes=1,
+        final_eval_episodes=2,
+        save_freq=256,
+        progress_bar=False,
+    )
     summary = train_walker(output, **common)
     assert summary["timesteps"] == 512
     assert json.loads((output / "summary.json").read_text())["mean_return"] == summary["mean_return"]
-    for name in ["hmfp_walker.zip", "vecnormalize.pkl", "eval/evaluations.npz", "checkpoints/hmfp_512_steps.zip",
-                 "checkpoints/hmfp_replay_buffer_512_steps.pkl", "checkpoints/hmfp_vecnormalize_512_steps.pkl"]:
+    for name in [
+        "hmfp_walker.zip",
+        "vecnormalize.pkl",
+        "eval/evaluations.npz",
+        "checkpoints/hmfp_512_steps.zip",
+        "checkpoints/hmfp_replay_buffer_512_steps.pkl",
+        "checkpoints/hmfp_vecnormalize_512_steps.pkl",
+    ]:
         assert (output / name).exists(), name
     model = HMFP.load(output / "hmfp_walker.zip")
     assert model.policy.qf_arch == [32]
@@ -39,8 +61,25 @@ def test_trains_evaluates_saves_and_resumes(tmp_path, tiny_config, capsys):
 
 
 def test_command_line_runs(tmp_path, tiny_config):
-    main(["--env", "Pendulum-v1", "--hyperparams", str(tiny_config), "-n", "128", "--output", str(tmp_path / "cli"),
-          "--eval-freq", "128", "--eval-episodes", "1", "--final-eval-episodes", "1", "--no-progress-bar"])
+    main(
+        [
+            "--env",
+            "Pendulum-v1",
+            "--hyperparams",
+            str(tiny_config),
+            "-n",
+            "128",
+            "--output",
+            str(tmp_path / "cli"),
+            "--eval-freq",
+            "128",
+            "--eval-episodes",
+            "1",
+            "--final-eval-episodes",
+            "1",
+            "--no-progress-bar",
+        ]
+    )
     assert (tmp_path / "cli" / "hmfp_walker.zip").exists()
 
 

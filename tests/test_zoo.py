@@ -11,19 +11,59 @@ import optuna
 import pytest
 import yaml
 from optuna.trial import TrialState
-
 from postgres import postgres_server
+
 from sb3_hmfp import HMFP
 from sb3_hmfp.enjoy import main as enjoy_main
 from sb3_hmfp.record_video import main as record_main
 from sb3_hmfp.train import main as train_main
 from sb3_hmfp.zoo.cli import hide_password
 
-TINY_TRAIN = ["--algo", "hmfp", "--env", "Pendulum-v1", "-n", "1024", "-f", "logs", "--seed", "0",
-              "-params", "n_steps:256", "n_off_policy_updates:8", "learning_starts:0", "normalize:True"]
-SWEEP = [sys.executable, "-m", "sb3_hmfp.train", "--algo", "hmfp", "--env", "Pendulum-v1", "-n", "512", "-f", "logs",
-         "-optimize", "--n-evaluations", "1", "--eval-episodes", "1", "--pruner", "none", "--sampler", "random",
-         "--n-startup-trials", "0", "-params", "n_envs:1", "--verbose", "0"]
+TINY_TRAIN = [
+    "--algo",
+    "hmfp",
+    "--env",
+    "Pendulum-v1",
+    "-n",
+    "1024",
+    "-f",
+    "logs",
+    "--seed",
+    "0",
+    "-params",
+    "n_steps:256",
+    "n_off_policy_updates:8",
+    "learning_starts:0",
+    "normalize:True",
+]
+SWEEP = [
+    sys.executable,
+    "-m",
+    "sb3_hmfp.train",
+    "--algo",
+    "hmfp",
+    "--env",
+    "Pendulum-v1",
+    "-n",
+    "512",
+    "-f",
+    "logs",
+    "-optimize",
+    "--n-evaluations",
+    "1",
+    "--eval-episodes",
+    "1",
+    "--pruner",
+    "none",
+    "--sampler",
+    "random",
+    "--n-startup-trials",
+    "0",
+    "-params",
+    "n_envs:1",
+    "--verbose",
+    "0",
+]
 
 
 def complete_trials(storage, study_name: str) -> list[optuna.trial.FrozenTrial]:
@@ -37,8 +77,15 @@ def test_train_writes_rl_zoo_layout_enjoy_evaluates_and_i_continues(tmp_path, mo
     monkeypatch.chdir(tmp_path)
     train_main(TINY_TRAIN + ["--save-replay-buffer", "--eval-freq", "512", "--eval-episodes", "1"])
     run = tmp_path / "logs" / "hmfp" / "Pendulum-v1_1"
-    for name in ["Pendulum-v1.zip", "Pendulum-v1/config.yml", "Pendulum-v1/args.yml", "Pendulum-v1/vecnormalize.pkl",
-                 "0.monitor.csv", "replay_buffer.pkl", "evaluations.npz"]:
+    for name in [
+        "Pendulum-v1.zip",
+        "Pendulum-v1/config.yml",
+        "Pendulum-v1/args.yml",
+        "Pendulum-v1/vecnormalize.pkl",
+        "0.monitor.csv",
+        "replay_buffer.pkl",
+        "evaluations.npz",
+    ]:
         assert (run / name).exists(), name
     config = dict(yaml.load((run / "Pendulum-v1" / "config.yml").read_text(), Loader=yaml.UnsafeLoader))
     assert config["n_off_policy_updates"] == 8 and config["critic_learning_rate"] == 2e-3  # from hyperparams/hmfp.yml
@@ -50,8 +97,13 @@ def test_train_writes_rl_zoo_layout_enjoy_evaluates_and_i_continues(tmp_path, mo
 
     record_main(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", "logs", "--exp-id", "1", "-n", "50", "-o", "video"])
     assert list((tmp_path / "video").glob("*.mp4")), "a headless video of the trained agent"
-    plot = subprocess.run([sys.executable, "-m", "rl_zoo3.plots.plot_train", "-a", "hmfp", "-e", "Pendulum-v1", "-f", "logs/"],
-                          env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True, text=True, timeout=120)
+    plot = subprocess.run(
+        [sys.executable, "-m", "rl_zoo3.plots.plot_train", "-a", "hmfp", "-e", "Pendulum-v1", "-f", "logs/"],
+        env=dict(os.environ, MPLBACKEND="Agg"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert plot.returncode == 0, plot.stderr[-2000:]
 
     train_main(TINY_TRAIN + ["-i", str(run / "Pendulum-v1.zip")])
@@ -111,7 +163,9 @@ def test_two_workers_share_one_study_on_postgresql(tmp_path):
 def test_killed_sweep_keeps_its_trials_and_goes_on(tmp_path):
     storage = str(tmp_path / "study.log")
     command = SWEEP + ["--storage", storage, "--study-name", "resumed"]
-    worker = subprocess.Popen(command + ["--n-trials", "100"], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen(
+        command + ["--n-trials", "100"], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     deadline = time.time() + 240
     while time.time() < deadline:
         if os.path.exists(storage) and complete_trials(storage, "resumed"):
@@ -135,11 +189,15 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
         (["--algo", "hmpf", "--env", "Pendulum-v1"], "unknown --algo 'hmpf' (did you mean 'hmfp'"),
         (["--algo", "hmfp", "--env", "Pendulum-v2"], "unknown --env 'Pendulum-v2' (did you mean 'Pendulum-v1'"),
         (["--algo", "hmfp", "--env", "HalfCheetah-v5"], "hmfp.yml has no entry for 'HalfCheetah-v5'; its entries are: "),
-        (["--algo", "hmfp", "--env", "Pendulum-v1", "-params", "n_offpolicy_updates:3"],
-         "HMFP takes no hyperparameter 'n_offpolicy_updates' (did you mean 'n_off_policy_updates'"),
+        (
+            ["--algo", "hmfp", "--env", "Pendulum-v1", "-params", "n_offpolicy_updates:3"],
+            "HMFP takes no hyperparameter 'n_offpolicy_updates' (did you mean 'n_off_policy_updates'",
+        ),
         (["--algo", "hmfp", "--env", "Pendulum-v1", "-optimize", "--storage", "postgres//nohost"], "is not a storage URL"),
-        (["--algo", "hmfp", "--env", "Pendulum-v1", "-optimize", "--storage", "postgresql://user:s3cret@127.0.0.1:1/db"],
-         "--storage postgresql://user:***@127.0.0.1:1/db: cannot reach the database"),
+        (
+            ["--algo", "hmfp", "--env", "Pendulum-v1", "-optimize", "--storage", "postgresql://user:s3cret@127.0.0.1:1/db"],
+            "--storage postgresql://user:***@127.0.0.1:1/db: cannot reach the database",
+        ),
     ],
     ids=["algo", "env", "config-entry", "hyperparameter", "malformed-storage", "unreachable-database"],
 )

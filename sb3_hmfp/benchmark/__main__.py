@@ -18,8 +18,9 @@ from sb3_hmfp.zoo.cli import UsageError
 
 
 def run_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m sb3_hmfp.benchmark", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m sb3_hmfp.benchmark", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--env", required=True, help="Gymnasium environment id")
     parser.add_argument("--algos", nargs="+", default=["hmfp", "ppo", "ddpg"], help="rl-zoo algorithm names")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
@@ -43,8 +44,16 @@ def main(argv: list[str] | None = None) -> None:
             print(write_report(parser.parse_args(argv[1:]).folder))
             return
         args = run_parser().parse_args(argv)
-        specs = make_specs(args.env, args.algos, args.seeds, args.n_timesteps, args.eval_freq, args.eval_episodes,
-                           args.final_eval_episodes, args.threshold)
+        specs = make_specs(
+            args.env,
+            args.algos,
+            args.seeds,
+            args.n_timesteps,
+            args.eval_freq,
+            args.eval_episodes,
+            args.final_eval_episodes,
+            args.threshold,
+        )
         output = args.output or f"benchmarks/results/{args.env}"
         command = "python -m sb3_hmfp.benchmark " + " ".join(argv)
         run_suite(output, specs, n_jobs=args.n_jobs, command=command, refresh_seconds=args.refresh)

@@ -35,8 +35,12 @@ def load_runs(folder: pathlib.Path) -> dict[str, list[dict]]:
         if entry["result"] is None and entry["state"] is None:
             continue
         runs.setdefault(algo, []).append(entry)
-    return dict(sorted(runs.items(), key=lambda item: (ALGO_ORDER + (item[0],)).index(item[0])
-                       if item[0] in ALGO_ORDER else len(ALGO_ORDER)))
+    return dict(
+        sorted(
+            runs.items(),
+            key=lambda item: (ALGO_ORDER + (item[0],)).index(item[0]) if item[0] in ALGO_ORDER else len(ALGO_ORDER),
+        )
+    )
 
 
 def _curve(entry: dict) -> list[dict]:
@@ -55,8 +59,12 @@ def summarize(folder: pathlib.Path) -> dict:
     runs = load_runs(folder)
     reached = [max((p["timesteps"] for p in _curve(e)), default=0) for entries in runs.values() for e in entries]
     matched = min(reached) if reached else 0
-    summary = {"env_id": meta["protocol"]["env_id"], "threshold": meta["protocol"]["threshold"], "matched_timesteps": matched,
-               "algos": {}}
+    summary = {
+        "env_id": meta["protocol"]["env_id"],
+        "threshold": meta["protocol"]["threshold"],
+        "matched_timesteps": matched,
+        "algos": {},
+    }
     for algo, entries in runs.items():
         finished = [e["result"] for e in entries if e["result"] is not None]
         row: dict = {"runs": len(entries), "finished": len(finished)}
@@ -77,8 +85,9 @@ def summarize(folder: pathlib.Path) -> dict:
         summary["algos"][algo] = row
     speeds = {algo: row.get("steps_per_second") for algo, row in summary["algos"].items()}
     if speeds.get("hmfp"):
-        summary["speed_ratios"] = {f"hmfp/{algo}": speeds["hmfp"] / speed for algo, speed in speeds.items()
-                                   if algo != "hmfp" and speed}
+        summary["speed_ratios"] = {
+            f"hmfp/{algo}": speeds["hmfp"] / speed for algo, speed in speeds.items() if algo != "hmfp" and speed
+        }
     return summary
 
 
@@ -96,20 +105,33 @@ def markdown_table(summary: dict) -> str:
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for algo, row in summary["algos"].items():
-        final = (f"{_fmt(row.get('final_iqm'))} [{_fmt(row.get('final_ci_low'))}, {_fmt(row.get('final_ci_high'))}]"
-                 if "final_iqm" in row else "—")
+        final = (
+            f"{_fmt(row.get('final_iqm'))} [{_fmt(row.get('final_ci_low'))}, {_fmt(row.get('final_ci_high'))}]"
+            if "final_iqm" in row
+            else "—"
+        )
         mean = f"{_fmt(row.get('final_mean'))} ± {_fmt(row.get('final_std'))}" if "final_mean" in row else "—"
-        matched = (f"{_fmt(row.get('matched_iqm'))} [{_fmt(row.get('matched_ci_low'))}, {_fmt(row.get('matched_ci_high'))}]"
-                   if "matched_iqm" in row else "—")
-        hit = (f"{_fmt(row.get('threshold_median_timesteps'), 0)} ({row['threshold_reached']}/{row['finished']})"
-               if "threshold_reached" in row else "—")
-        lines.append(f"| {algo} | {row['finished']}/{row['runs']} | {_fmt(row.get('timesteps'), 0)} | {final} | {mean} | "
-                     f"{matched} | {hit} | {_fmt(row.get('steps_per_second'), 0)} | {_fmt(row.get('peak_memory_mb'), 0)} |")
+        matched = (
+            f"{_fmt(row.get('matched_iqm'))} [{_fmt(row.get('matched_ci_low'))}, {_fmt(row.get('matched_ci_high'))}]"
+            if "matched_iqm" in row
+            else "—"
+        )
+        hit = (
+            f"{_fmt(row.get('threshold_median_timesteps'), 0)} ({row['threshold_reached']}/{row['finished']})"
+            if "threshold_reached" in row
+            else "—"
+        )
+        lines.append(
+            f"| {algo} | {row['finished']}/{row['runs']} | {_fmt(row.get('timesteps'), 0)} | {final} | {mean} | "
+            f"{matched} | {hit} | {_fmt(row.get('steps_per_second'), 0)} | {_fmt(row.get('peak_memory_mb'), 0)} |"
+        )
     ratios = summary.get("speed_ratios", {})
     if ratios:
         lines.append("")
-        lines.append("Speed ratios (env steps/s, measured in this benchmark): "
-                     + ", ".join(f"{name} = {ratio:.2f}" for name, ratio in ratios.items()))
+        lines.append(
+            "Speed ratios (env steps/s, measured in this benchmark): "
+            + ", ".join(f"{name} = {ratio:.2f}" for name, ratio in ratios.items())
+        )
     return "\n".join(lines)
 
 
@@ -170,8 +192,12 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
             velocities = [(e["episode"], e["mean_velocity"]) for e in episodes if e["mean_velocity"] is not None]
             if velocities:
                 axes[1, 1].plot(*zip(*velocities), lw=0.5, label=entry["name"])
-        titles = ["A) reward per episode", "B) average reward (100 episodes)", f"C) {loss_label} per episode",
-                  "D) mean hull velocity per episode (m/s, obs[2] / 0.12)"]
+        titles = [
+            "A) reward per episode",
+            "B) average reward (100 episodes)",
+            f"C) {loss_label} per episode",
+            "D) mean hull velocity per episode (m/s, obs[2] / 0.12)",
+        ]
         for ax, title in zip(axes.flat, titles):
             ax.set_title(title)
             ax.set_xlabel("training episode")
@@ -198,25 +224,27 @@ def write_report(folder: str | pathlib.Path) -> str:
     images = figures(folder)
     last = meta["commands"][-1]
     machine = last["machine"]
-    text = "\n".join([
-        f"# Benchmark: {summary['env_id']}",
-        "",
-        f"Command: `{last['command']}`  ",
-        f"Date: {last['date']}; machine: {machine['cpu']}, {machine['cores']} cores, "
-        f"{machine['torch_threads_per_run']} torch thread per run; commit {machine['commit'][:10]}"
-        f"{' (with uncommitted changes)' if machine['uncommitted_changes'] else ''}.  ",
-        "Versions: " + ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v) + ".",
-        "",
-        f"Protocol: deterministic evaluation on a separate env every {meta['protocol']['eval_freq']:,} env steps "
-        f"({meta['protocol']['eval_episodes']} episodes), final evaluation over {meta['protocol']['final_eval_episodes']} "
-        "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
-        "Training wall-clock excludes evaluation and checkpoint time.",
-        "",
-        table,
-        "",
-        *[f"![{image.stem}]({image.name})" for image in images],
-        "",
-    ])
+    text = "\n".join(
+        [
+            f"# Benchmark: {summary['env_id']}",
+            "",
+            f"Command: `{last['command']}`  ",
+            f"Date: {last['date']}; machine: {machine['cpu']}, {machine['cores']} cores, "
+            f"{machine['torch_threads_per_run']} torch thread per run; commit {machine['commit'][:10]}"
+            f"{' (with uncommitted changes)' if machine['uncommitted_changes'] else ''}.  ",
+            "Versions: " + ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v) + ".",
+            "",
+            f"Protocol: deterministic evaluation on a separate env every {meta['protocol']['eval_freq']:,} env steps "
+            f"({meta['protocol']['eval_episodes']} episodes), final evaluation over {meta['protocol']['final_eval_episodes']} "
+            "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
+            "Training wall-clock excludes evaluation and checkpoint time.",
+            "",
+            table,
+            "",
+            *[f"![{image.stem}]({image.name})" for image in images],
+            "",
+        ]
+    )
     (folder / "report.md").write_text(text)
     (folder / "summary.json").write_text(json.dumps(summary, indent=1))
     return text

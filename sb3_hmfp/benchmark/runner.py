@@ -115,9 +115,19 @@ def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path |
     config = (spec.config or str(DEFAULT_HYPERPARAMS)) if spec.algo == "hmfp" else None
     args = argparse.Namespace(**dataclasses.asdict(spec))
     return ExperimentManager(
-        args, spec.algo, spec.env_id, str(run_dir / "zoo"), n_timesteps=spec.n_timesteps, eval_freq=-1, save_freq=-1,
-        trained_agent=str(checkpoint / "model.zip") if checkpoint else "", seed=spec.seed, verbose=0, device="cpu",
-        config=config, log_interval=-1,
+        args,
+        spec.algo,
+        spec.env_id,
+        str(run_dir / "zoo"),
+        n_timesteps=spec.n_timesteps,
+        eval_freq=-1,
+        save_freq=-1,
+        trained_agent=str(checkpoint / "model.zip") if checkpoint else "",
+        seed=spec.seed,
+        verbose=0,
+        device="cpu",
+        config=config,
+        log_interval=-1,
     )
 
 
@@ -155,7 +165,9 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
 
     def evaluate(n_episodes: int) -> tuple[float, float, list[float]]:
         sync_envs_normalization(model.get_env(), eval_env)
-        returns, _ = evaluate_policy(model, eval_env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True)
+        returns, _ = evaluate_policy(
+            model, eval_env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True
+        )
         return float(np.mean(returns)), float(np.std(returns)), [float(r) for r in returns]
 
     def save_checkpoint() -> None:
@@ -183,11 +195,17 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         last = state["curve"][-1] if state["curve"] else None
         trained = model.num_timesteps - clock["steps_at_start"]
         seconds = time.time() - clock["start"]
-        _write_json(run_dir / "progress.json", {
-            "run": spec.name, "status": status, "timesteps": int(model.num_timesteps), "n_timesteps": spec.n_timesteps,
-            "last_eval": None if last is None else last["mean_return"],
-            "steps_per_second": trained / seconds if seconds > 0 and trained > 0 else None,
-        })
+        _write_json(
+            run_dir / "progress.json",
+            {
+                "run": spec.name,
+                "status": status,
+                "timesteps": int(model.num_timesteps),
+                "n_timesteps": spec.n_timesteps,
+                "last_eval": None if last is None else last["mean_return"],
+                "steps_per_second": trained / seconds if seconds > 0 and trained > 0 else None,
+            },
+        )
 
     class ProtocolCallback(BaseCallback):
         """Evaluate and checkpoint every ``eval_freq`` env steps; training time excludes both."""
@@ -201,8 +219,14 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
             if self.num_timesteps >= self.next_eval:
                 state["train_seconds"] += time.time() - self.segment_start
                 mean, std, _ = evaluate(spec.eval_episodes)
-                state["curve"].append({"timesteps": int(self.num_timesteps), "train_seconds": round(state["train_seconds"], 2),
-                                       "mean_return": mean, "std_return": std})
+                state["curve"].append(
+                    {
+                        "timesteps": int(self.num_timesteps),
+                        "train_seconds": round(state["train_seconds"], 2),
+                        "mean_return": mean,
+                        "std_return": std,
+                    }
+                )
                 save_checkpoint()
                 progress("running")
                 self.next_eval += spec.eval_freq
@@ -216,8 +240,12 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     protocol = ProtocolCallback()
     remaining = spec.n_timesteps - model.num_timesteps
     if remaining > 0:
-        model.learn(remaining, callback=CallbackList([metrics, protocol, *experiment.callbacks]),
-                    reset_num_timesteps=checkpoint is None, log_interval=1000)
+        model.learn(
+            remaining,
+            callback=CallbackList([metrics, protocol, *experiment.callbacks]),
+            reset_num_timesteps=checkpoint is None,
+            log_interval=1000,
+        )
     save_checkpoint()
     mean, std, returns = evaluate(spec.final_eval_episodes)
     reached = [point for point in state["curve"] if spec.threshold is not None and point["mean_return"] >= spec.threshold]

@@ -43,16 +43,35 @@ def machine_info() -> dict:
     root = pathlib.Path(__file__).resolve().parents[2]
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
-                                    capture_output=True, text=True).stdout.strip())
+        dirty = bool(
+            subprocess.run(
+                ["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True, text=True
+            ).stdout.strip()
+        )
     except OSError:
         commit, dirty = "", False
-    return {"cpu": cpu, "cores": os.cpu_count(), "torch_threads_per_run": 1, "python": platform.python_version(),
-            "platform": platform.platform(), "versions": versions, "commit": commit, "uncommitted_changes": dirty}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "torch_threads_per_run": 1,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "versions": versions,
+        "commit": commit,
+        "uncommitted_changes": dirty,
+    }
 
 
-def make_specs(env_id: str, algos: list[str], seeds: list[int], n_timesteps: int, eval_freq: int, eval_episodes: int,
-               final_eval_episodes: int, threshold: float | None) -> list[RunSpec]:
+def make_specs(
+    env_id: str,
+    algos: list[str],
+    seeds: list[int],
+    n_timesteps: int,
+    eval_freq: int,
+    eval_episodes: int,
+    final_eval_episodes: int,
+    threshold: float | None,
+) -> list[RunSpec]:
     """Check the request and return its runs (same seeds for every algorithm)."""
     check_env(env_id, [])
     for algo in algos:
@@ -62,8 +81,11 @@ def make_specs(env_id: str, algos: list[str], seeds: list[int], n_timesteps: int
             check_config_entry(path, env_id)
     if threshold is None:
         threshold = THRESHOLDS.get(env_id)
-    return [RunSpec(algo, env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, threshold)
-            for algo in algos for seed in seeds]
+    return [
+        RunSpec(algo, env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, threshold)
+        for algo in algos
+        for seed in seeds
+    ]
 
 
 def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> dict:
@@ -76,17 +98,29 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
     meta_path = folder / "meta.json"
     if meta_path.exists():
         meta = json.loads(meta_path.read_text())
-        differences = [f"{key}: {meta['protocol'].get(key)!r} there, {value!r} here"
-                       for key, value in protocol.items() if meta["protocol"].get(key) != value]
+        differences = [
+            f"{key}: {meta['protocol'].get(key)!r} there, {value!r} here"
+            for key, value in protocol.items()
+            if meta["protocol"].get(key) != value
+        ]
         if differences:
-            raise UsageError(f"{folder} holds a benchmark made by a different command ({'; '.join(differences)}); "
-                             "use another --output folder")
+            raise UsageError(
+                f"{folder} holds a benchmark made by a different command ({'; '.join(differences)}); "
+                "use another --output folder"
+            )
     else:
         folder.mkdir(parents=True, exist_ok=True)
         meta = {"protocol": protocol, "commands": []}
-    meta["commands"].append({"command": command, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "machine": machine_info(),
-                             "algos": sorted({s.algo for s in specs}), "seeds": sorted({s.seed for s in specs}),
-                             "n_timesteps": specs[0].n_timesteps})
+    meta["commands"].append(
+        {
+            "command": command,
+            "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+            "machine": machine_info(),
+            "algos": sorted({s.algo for s in specs}),
+            "seeds": sorted({s.seed for s in specs}),
+            "n_timesteps": specs[0].n_timesteps,
+        }
+    )
     meta["runs"] = sorted(set(meta.get("runs", [])) | {s.name for s in specs})
     meta_path.write_text(json.dumps(meta, indent=1))
     return meta
@@ -113,15 +147,23 @@ def progress_lines(folder: pathlib.Path, specs: list[RunSpec]) -> list[str]:
         speed = progress.get("steps_per_second")
         eta = max(spec.n_timesteps - progress["timesteps"], 0) / speed if speed else None
         last = progress.get("last_eval")
-        lines.append(f"{spec.name:>16}: {progress['timesteps']:>9,}/{spec.n_timesteps:,} steps  "
-                     f"last eval {'—' if last is None else f'{last:8.1f}'}  "
-                     f"{'' if not speed else f'{speed:6.0f} steps/s'}  "
-                     f"{'done' if progress['status'] == 'finished' else 'ETA ' + _format_eta(eta)}")
+        lines.append(
+            f"{spec.name:>16}: {progress['timesteps']:>9,}/{spec.n_timesteps:,} steps  "
+            f"last eval {'—' if last is None else f'{last:8.1f}'}  "
+            f"{'' if not speed else f'{speed:6.0f} steps/s'}  "
+            f"{'done' if progress['status'] == 'finished' else 'ETA ' + _format_eta(eta)}"
+        )
     return lines
 
 
-def run_suite(folder: str | pathlib.Path, specs: list[RunSpec], n_jobs: int = 1, command: str = "",
-              refresh_seconds: float = 30.0, show=print) -> list[dict]:
+def run_suite(
+    folder: str | pathlib.Path,
+    specs: list[RunSpec],
+    n_jobs: int = 1,
+    command: str = "",
+    refresh_seconds: float = 30.0,
+    show=print,
+) -> list[dict]:
     """
     Run every spec (resuming unfinished ones, skipping finished ones) in ``n_jobs`` processes and show progress.
 

@@ -37,7 +37,11 @@ class ReplayBufferFeeder(BaseCallback):
 
     def _on_step(self) -> bool:
         self.model._store_rollout_transition(
-            self.locals["clipped_actions"], self.locals["new_obs"], self.locals["rewards"], self.locals["dones"], self.locals["infos"]
+            self.locals["clipped_actions"],
+            self.locals["new_obs"],
+            self.locals["rewards"],
+            self.locals["dones"],
+            self.locals["infos"],
         )
         return True
 
@@ -314,9 +318,7 @@ class HMFP(PPO):
                 actor_qs.append(actor_q)
                 # Step 12: Polyak averaging of both targets.
                 polyak_update(self.policy.critic.parameters(), self.policy.critic_target.parameters(), self.tau)
-                polyak_update(
-                    self.policy.deterministic_actor_parameters(), self.policy.actor_target.parameters(), self.tau
-                )
+                polyak_update(self.policy.deterministic_actor_parameters(), self.policy.actor_target.parameters(), self.tau)
 
         self.logger.record("train/n_off_policy_updates", self._n_off_policy_updates)
         self.logger.record("train/critic_loss", float(np.mean(critic_losses)))

@@ -220,8 +220,5 @@ class CnnPolicy(HMFPPolicy):
 class MultiInputPolicy(HMFPPolicy):
     """HMFP policy for ``Dict`` observations (``CombinedExtractor``). Same arguments as ``HMFPPolicy``."""
 
-    def __init__(
-        self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = CombinedExtractor, **kwargs: Any
-    ):
+    def __init__(self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = CombinedExtractor, **kwargs: Any):
         super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
-

@@ -13,7 +13,9 @@ import inspect
 import os
 import pathlib
 import random
+import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
@@ -25,13 +27,29 @@ from sb3_hmfp.zoo.registration import ALGO_NAME, register
 
 #: Keys of an rl-zoo config entry that configure the experiment rather than the algorithm.
 ZOO_EXPERIMENT_KEYS = {
-    "n_timesteps", "n_envs", "normalize", "policy", "env_wrapper", "vec_env_wrapper", "frame_stack",
-    "callback", "monitor_kwargs", "env_kwargs",
+    "n_timesteps",
+    "n_envs",
+    "normalize",
+    "policy",
+    "env_wrapper",
+    "vec_env_wrapper",
+    "frame_stack",
+    "callback",
+    "monitor_kwargs",
+    "env_kwargs",
 }
 
 
 class UsageError(Exception):
     """Bad input on the command line: its message is the one line shown to the user."""
+
+
+def command_line(prepare: Callable[[list[str]], list[str]], argv: list[str] | None) -> list[str]:
+    """``prepare(argv)`` (``sys.argv[1:]`` by default), with a ``UsageError`` turned into one line and exit status 1."""
+    try:
+        return prepare(list(sys.argv[1:] if argv is None else argv))
+    except UsageError as error:
+        raise SystemExit(f"error: {error}") from None
 
 
 def _close_matches(word: str, choices: list[str]) -> str:

@@ -1,0 +1,101 @@
+"""
+The trained BipedalWalker-v3 agent shipped with the package: evaluate it with no training, or draw it.
+
+    python -m sb3_hmfp.pretrained --episodes 100          # prints the 100-episode mean return
+    python -m sb3_hmfp.pretrained --frames walker.png --gif walker.gif   # headless pictures of it walking
+"""
+
+import argparse
+import pathlib
+
+import numpy as np
+
+#: Where the shipped agent lives: the model zip and its VecNormalize statistics.
+AGENT_DIR = pathlib.Path(__file__).resolve().parent / "data" / "walker"
+
+
+def load_agent(env_id: str = "BipedalWalker-v3", seed: int = 0, render_mode: str | None = None):
+    """
+    The shipped model and an evaluation env with its normalisation statistics (frozen).
+
+    :return: (model, VecNormalize-wrapped DummyVecEnv of one env)
+    """
+    import gymnasium as gym
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from sb3_hmfp import HMFP
+
+    env = DummyVecEnv([lambda: Monitor(gym.make(env_id, render_mode=render_mode))])
+    env.seed(seed)
+    env = VecNormalize.load(str(AGENT_DIR / "vecnormalize.pkl"), env)
+    env.training, env.norm_reward = False, False
+    return HMFP.load(AGENT_DIR / "hmfp_walker.zip", env=env, device="cpu"), env
+
+
+def evaluate(episodes: int = 100, seed: int = 0) -> tuple[float, float]:
+    """Mean and std of the deterministic return of the shipped agent over ``episodes`` episodes."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    model, env = load_agent(seed=seed)
+    mean, std = evaluate_policy(model, env, n_eval_episodes=episodes, deterministic=True)
+    env.close()
+    return float(mean), float(std)
+
+
+def record_frames(max_steps: int = 600, every: int = 6, seed: int = 0) -> list[np.ndarray]:
+    """Frames (``rgb_array``, no display needed) of one deterministic episode, one every ``every`` steps."""
+    import os
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    model, env = load_agent(seed=seed, render_mode="rgb_array")
+    obs, frames = env.reset(), []
+    for step in range(max_steps):
+        if step % every == 0:
+            frames.append(env.envs[0].render())
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, dones, _ = env.step(action)
+        if dones[0]:
+            break
+    env.close()
+    return frames
+
+
+def save_strip(frames: list[np.ndarray], path: str | pathlib.Path, n_frames: int = 6) -> None:
+    """A horizontal strip of ``n_frames`` evenly spaced frames, as a PNG."""
+    from PIL import Image
+
+    picks = [frames[i] for i in np.linspace(0, len(frames) - 1, n_frames).astype(int)]
+    Image.fromarray(np.concatenate([frame[:, 100:500] for frame in picks], axis=1)).save(path)
+
+
+def save_gif(frames: list[np.ndarray], path: str | pathlib.Path, scale: float = 0.5) -> None:
+    """An animated GIF of the frames, downscaled (a few hundred KB)."""
+    from PIL import Image
+
+    images = [Image.fromarray(frame) for frame in frames]
+    size = (int(images[0].width * scale), int(images[0].height * scale))
+    images = [image.resize(size) for image in images]
+    images[0].save(path, save_all=True, append_images=images[1:], duration=120, loop=0, optimize=True)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, default=100, help="evaluation episodes (0: no evaluation)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--frames", default=None, help="write a PNG strip of frames here")
+    parser.add_argument("--gif", default=None, help="write an animated GIF here")
+    args = parser.parse_args(argv)
+    if args.episodes > 0:
+        mean, std = evaluate(args.episodes, args.seed)
+        print(f"Shipped HMFP walker on BipedalWalker-v3: mean return {mean:.1f} +/- {std:.1f} over {args.episodes} episodes")
+    if args.frames or args.gif:
+        frames = record_frames(seed=args.seed)
+        if args.frames:
+            save_strip(frames, args.frames)
+        if args.gif:
+            save_gif(frames, args.gif)
+
+
+if __name__ == "__main__":
+    main()
