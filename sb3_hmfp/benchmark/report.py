@@ -177,6 +177,7 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
     for algo, entries in runs.items():
         fig, axes = plt.subplots(2, 2, figsize=(12, 8))
         loss_label = "critic loss"
+        velocity_title = f"D) hull velocity: {env_id} has none"
         for entry in entries:
             episodes = _episodes(entry)
             if not episodes:
