@@ -193,12 +193,8 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
             velocities = [(e["episode"], e["mean_velocity"]) for e in episodes if e["mean_velocity"] is not None]
             if velocities:
                 axes[1, 1].plot(*zip(*velocities), lw=0.5, label=entry["name"])
-        titles = [
-            "A) reward per episode",
-            "B) average reward (100 episodes)",
-            f"C) {loss_label} per episode",
-            "D) mean hull velocity per episode (m/s, obs[2] / 0.12)",
-        ]
+                velocity_title = "D) mean hull velocity per episode (m/s, obs[2] / 0.12)"
+        titles = ["A) reward per episode", "B) average reward (100 episodes)", f"C) {loss_label} per episode", velocity_title]
         for ax, title in zip(axes.flat, titles):
             ax.set_title(title)
             ax.set_xlabel("training episode")
