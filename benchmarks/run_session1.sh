@@ -11,8 +11,8 @@ if [ "$queue" = lunar ]; then
     python -m sb3_hmfp.benchmark --env LunarLanderContinuous-v3 --algos ddpg --seeds 0 1 2 --n-timesteps 50000 \
         --eval-freq 20000 --n-jobs 1 --output benchmarks/results/LunarLanderContinuous-v3
 else
-    python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp ppo --seeds 0 1 2 --n-timesteps 300000 \
-        --eval-freq 50000 --n-jobs 1 --output benchmarks/results/BipedalWalker-v3
-    python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos ddpg --seeds 0 1 2 --n-timesteps 50000 \
-        --eval-freq 50000 --n-jobs 1 --output benchmarks/results/BipedalWalker-v3
+    python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp ppo --seeds 0 1 2 --n-timesteps 200000 \
+        --eval-freq 40000 --n-jobs 1 --output benchmarks/results/BipedalWalker-v3
+    python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos ddpg --seeds 0 1 2 --n-timesteps 40000 \
+        --eval-freq 40000 --n-jobs 1 --output benchmarks/results/BipedalWalker-v3
 fi
