@@ -3,7 +3,9 @@
 
 # Hand-tuned first walker config (not yet swept): PPO part from rl-zoo's PPO entry, smaller rollouts so
 # that the replay buffer is refreshed often; TD3-style critic (twin Q, target smoothing) against
-# overestimation; 0.125 off-policy updates per env step.  Results: benchmarks/NOTES.md.
+# overestimation; 0.125 off-policy updates per env step.
+# Reached: 306.5 +/- 0.7 (deterministic, 50 episodes) after 1M steps, seed 0, 56 min of training
+# (benchmarks/results/walker_v1); the 3-seed benchmark is in benchmarks/results/BipedalWalker-v3.
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -30,7 +32,9 @@ BipedalWalker-v3:
   tau: 0.005
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
 
-# Paper appendix values with PPO's defaults for what the paper leaves unsaid; quick sanity env.
+# Paper appendix values (actor lr 1e-3, critic lr 2e-3) with PPO's defaults for what the paper leaves
+# unsaid, shorter rollouts and more off-policy updates (hand-set); quick sanity env.
+# Reached: IQM -142.7 [-162.1, -121.2] (100 episodes) after 30k steps, 3 seeds (benchmarks/results/Pendulum-v1).
 Pendulum-v1:
   n_timesteps: !!float 5e4
   policy: 'MlpPolicy'

@@ -66,7 +66,8 @@ def save_strip(frames: list[np.ndarray], path: str | pathlib.Path, n_frames: int
     from PIL import Image
 
     picks = [frames[i] for i in np.linspace(0, len(frames) - 1, n_frames).astype(int)]
-    Image.fromarray(np.concatenate([frame[:, 100:500] for frame in picks], axis=1)).save(path)
+    # The camera keeps the hull at a fifth of the width (x = 120 px): keep the walker and the ground near it.
+    Image.fromarray(np.concatenate([frame[120:360, 20:320] for frame in picks], axis=1)).save(path)
 
 
 def save_gif(frames: list[np.ndarray], path: str | pathlib.Path, scale: float = 0.5) -> None:
