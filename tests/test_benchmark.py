@@ -161,3 +161,50 @@ def test_episode_metrics_record_walker_hull_velocity():
         assert np.isfinite(episode["mean_velocity"]) and episode["max_velocity"] >= episode["mean_velocity"]
         assert abs(episode["mean_velocity"]) < 20  # m/s: the observation was unscaled by 0.12, not left as is
     assert metrics.episodes[-1]["avg100_reward"] == pytest.approx(np.mean([e["reward"] for e in metrics.episodes]))
+
+
+def test_two_workers_share_a_benchmark_through_an_optuna_grid_study(tmp_path):
+    storage = str(tmp_path / "bench.log")
+    command = [
+        sys.executable,
+        "-m",
+        "sb3_hmfp.benchmark",
+        "--env",
+        "Pendulum-v1",
+        "--algos",
+        "hmfp",
+        "ppo",
+        "--seeds",
+        "0",
+        "--n-timesteps",
+        "1024",
+        "--eval-freq",
+        "1024",
+        "--eval-episodes",
+        "1",
+        "--final-eval-episodes",
+        "1",
+        "--storage",
+        storage,
+        "--study-name",
+        "grid",
+    ]
+    workers = [
+        subprocess.Popen([*command, "--output", str(tmp_path / f"machine{i}")], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        for i in range(2)
+    ]
+    for worker in workers:
+        out, err = worker.communicate(timeout=300)
+        assert worker.returncode == 0, err.decode()[-2000:]
+    ran = {path.parent.name for i in range(2) for path in (tmp_path / f"machine{i}").glob("*/result.json")}
+    assert ran == {"hmfp_seed0", "ppo_seed0"}  # every run done, by one worker or the other
+    assert sum(len(list((tmp_path / f"machine{i}").glob("*/result.json"))) for i in range(2)) == 2  # none twice
+
+    benchmark_main(["report", str(tmp_path / "gathered"), "--storage", storage, "--study-name", "grid"])
+    report = (tmp_path / "gathered" / "report.md").read_text()
+    assert "| hmfp | 1/1 |" in report and "| ppo | 1/1 |" in report
+
+
+def test_storage_without_study_name_is_refused(tmp_path):
+    with pytest.raises(SystemExit, match="--storage needs --study-name"):
+        benchmark_main([*TINY, "--storage", str(tmp_path / "x.log"), "--output", str(tmp_path / "b")])

@@ -7,14 +7,25 @@ Run a side-by-side benchmark, or rebuild its report from saved results.
 
 The same run command started again resumes unfinished runs from their last checkpoint and skips
 finished ones; a larger ``--n-timesteps`` extends finished runs.
+
+On several machines, every worker runs the same command with ``--storage URL --study-name NAME``
+(an Optuna journal file or database shared by all): each run goes to one worker. Then
+``report FOLDER --storage URL --study-name NAME`` gathers every worker's results into FOLDER.
 """
 
 import argparse
 import sys
 
+from sb3_hmfp.benchmark.distributed import gather, run_worker
 from sb3_hmfp.benchmark.report import write_report
 from sb3_hmfp.benchmark.suite import make_specs, run_suite
-from sb3_hmfp.zoo.cli import UsageError
+from sb3_hmfp.zoo.cli import UsageError, hide_password, move_password_to_environment
+
+
+def _study_name(name: str | None) -> str:
+    if not name:
+        raise UsageError("--storage needs --study-name (the same on every worker)")
+    return name
 
 
 def run_parser() -> argparse.ArgumentParser:
@@ -32,6 +43,8 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument("--n-jobs", type=int, default=1, help="parallel runs (one torch thread each)")
     parser.add_argument("--output", default=None, help="results folder (default: benchmarks/results/<env>)")
     parser.add_argument("--refresh", type=float, default=30.0, help="seconds between progress displays")
+    parser.add_argument("--storage", default=None, help="Optuna storage shared by workers on several machines")
+    parser.add_argument("--study-name", default=None, help="the benchmark's study on --storage")
     return parser
 
 
@@ -41,7 +54,12 @@ def main(argv: list[str] | None = None) -> None:
         if argv[:1] == ["report"]:
             parser = argparse.ArgumentParser(prog="python -m sb3_hmfp.benchmark report")
             parser.add_argument("folder")
-            print(write_report(parser.parse_args(argv[1:]).folder))
+            parser.add_argument("--storage", default=None, help="gather the runs of a distributed benchmark first")
+            parser.add_argument("--study-name", default=None)
+            args = parser.parse_args(argv[1:])
+            if args.storage:
+                gather(args.folder, args.storage, _study_name(args.study_name))
+            print(write_report(args.folder))
             return
         args = run_parser().parse_args(argv)
         specs = make_specs(
@@ -55,7 +73,15 @@ def main(argv: list[str] | None = None) -> None:
             args.threshold,
         )
         output = args.output or f"benchmarks/results/{args.env}"
-        command = "python -m sb3_hmfp.benchmark " + " ".join(argv)
+        command = "python -m sb3_hmfp.benchmark " + " ".join(hide_password(arg) if "://" in arg else arg for arg in argv)
+        if args.storage:
+            storage = move_password_to_environment(args.storage) if "://" in args.storage else args.storage
+            ran = run_worker(output, specs, storage, _study_name(args.study_name), command=command)
+            print(
+                f"This worker ran {ran} run(s); gather them all with: python -m sb3_hmfp.benchmark report {output} "
+                f"--storage {hide_password(args.storage)} --study-name {args.study_name}"
+            )
+            return
         run_suite(output, specs, n_jobs=args.n_jobs, command=command, refresh_seconds=args.refresh)
         print(write_report(output))
     except (UsageError, FileNotFoundError) as error:

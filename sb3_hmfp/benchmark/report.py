@@ -29,7 +29,10 @@ def load_runs(folder: pathlib.Path) -> dict[str, list[dict]]:
     for name in meta["runs"]:
         run_dir = folder / name
         algo = name.rsplit("_seed", 1)[0]
-        entry = {"name": name, "result": None, "state": read_state(run_dir)}
+        state = read_state(run_dir)
+        if state is None and (run_dir / "state.json").exists():  # gathered from a distributed benchmark
+            state = json.loads((run_dir / "state.json").read_text())
+        entry = {"name": name, "result": None, "state": state}
         if (run_dir / "result.json").exists():
             entry["result"] = json.loads((run_dir / "result.json").read_text())
         if entry["result"] is None and entry["state"] is None:

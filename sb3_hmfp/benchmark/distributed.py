@@ -1,0 +1,110 @@
+"""
+A benchmark spread over several machines by Optuna: every (algorithm, seed) is one enqueued trial of a
+study on a shared storage (the same storages as the sweeps: a journal file, SQLite, PostgreSQL).
+
+Each worker runs ``python -m sb3_hmfp.benchmark ... --storage URL --study-name NAME``; Optuna hands
+every waiting trial, so every run, to exactly one worker. A finished run's result and curves are stored in
+its trial, so ``python -m sb3_hmfp.benchmark report FOLDER --storage URL --study-name NAME`` gathers
+every worker's results into one folder and builds the report there. With a PostgreSQL storage, trials
+of a worker that died are marked failed by Optuna's heartbeat and run again by the next worker.
+"""
+
+import dataclasses
+import json
+import pathlib
+import time
+
+from sb3_hmfp.benchmark.runner import RunSpec, read_state, run
+from sb3_hmfp.benchmark.suite import check_folder, spec_from_dict
+
+#: Seconds between a running trial's heartbeats, and after which a silent one counts as failed.
+HEARTBEAT_SECONDS, GRACE_SECONDS = 60, 180
+
+
+def _backend(storage: str):
+    import optuna
+    from optuna.storages import RetryFailedTrialCallback
+
+    if storage.endswith(".log"):
+        return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    return optuna.storages.RDBStorage(
+        storage,
+        heartbeat_interval=HEARTBEAT_SECONDS,
+        grace_period=GRACE_SECONDS,
+        failed_trial_callback=RetryFailedTrialCallback(max_retry=3),
+    )
+
+
+def open_study(storage: str, study_name: str, specs: list[RunSpec] | None = None, wait_seconds: float = 120.0):
+    """
+    The benchmark's study. The worker that creates it enqueues one trial per run (Optuna hands each
+    waiting trial to exactly one worker); the others wait until that is done.
+    """
+    import optuna
+
+    backend = _backend(storage)
+    if specs is None:
+        return optuna.load_study(study_name=study_name, storage=backend)
+    try:
+        study = optuna.create_study(study_name=study_name, storage=backend, direction="maximize")
+    except optuna.exceptions.DuplicatedStudyError:
+        study = optuna.load_study(study_name=study_name, storage=backend)
+        deadline = time.time() + wait_seconds
+        while "specs" not in study.user_attrs and time.time() < deadline:
+            time.sleep(1)
+        return study
+    for spec in specs:
+        study.enqueue_trial({"run": spec.name})
+    study.set_user_attr("specs", [dataclasses.asdict(spec) for spec in specs])
+    return study
+
+
+def run_worker(folder: str | pathlib.Path, specs: list[RunSpec], storage: str, study_name: str, command: str = "") -> int:
+    """
+    Take runs from the shared study until none is waiting; return how many this worker ran.
+
+    :param folder: this worker's local results folder (runs and checkpoints)
+    :param specs: the whole benchmark (every worker passes the same)
+    :param storage: Optuna storage URL or journal file shared by the workers
+    :param study_name: the benchmark's study
+    """
+    from optuna.trial import TrialState
+
+    folder = pathlib.Path(folder)
+    check_folder(folder, specs, command)
+    by_name = {spec.name: spec for spec in specs}
+    study = open_study(storage, study_name, specs)
+    ran = 0
+    while study.get_trials(deepcopy=False, states=[TrialState.WAITING]):
+        trial = study.ask()
+        if "fixed_params" not in study._storage.get_trial_system_attrs(trial._trial_id):
+            study.tell(trial, state=TrialState.FAIL)  # another worker took the last waiting run meanwhile
+            break
+        spec = by_name[trial.suggest_categorical("run", sorted(by_name))]
+        try:
+            result = run(spec, folder)
+        except BaseException:
+            study.tell(trial, state=TrialState.FAIL)
+            raise
+        trial.set_user_attr("result", result)
+        trial.set_user_attr("state", read_state(folder / spec.name))
+        study.tell(trial, result["final_mean_return"])
+        ran += 1
+    return ran
+
+
+def gather(folder: str | pathlib.Path, storage: str, study_name: str) -> pathlib.Path:
+    """Write every completed run of the study (from any worker) into ``folder``, ready for the report."""
+    from optuna.trial import TrialState
+
+    folder = pathlib.Path(folder)
+    study = open_study(storage, study_name)
+    specs = [spec_from_dict(data) for data in study.user_attrs["specs"]]
+    check_folder(folder, specs, f"gathered from study {study_name!r}")
+    for trial in study.get_trials(states=[TrialState.COMPLETE]):
+        run_dir = folder / trial.params["run"]
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "result.json").write_text(json.dumps(trial.user_attrs["result"], indent=1))
+        # Curves and episodes as the worker recorded them (not a checkpoint: nothing to resume from here).
+        (run_dir / "state.json").write_text(json.dumps(trial.user_attrs["state"]))
+    return folder
