@@ -19,7 +19,7 @@ from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, run
 from sb3_hmfp.zoo.cli import UsageError, check_algo, check_config_entry, check_env, config_path
 
 #: What must be the same for two commands to share a results folder (budget, algos and seeds may grow).
-PROTOCOL_KEYS = ("env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold")
+PROTOCOL_KEYS = ("env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold", "config")
 
 PACKAGES = ("sb3-hmfp", "stable-baselines3", "rl-zoo3", "torch", "gymnasium", "numpy", "optuna", "rliable", "box2d")
 
@@ -71,18 +71,19 @@ def make_specs(
     eval_episodes: int,
     final_eval_episodes: int,
     threshold: float | None,
+    hmfp_config: str | None = None,
 ) -> list[RunSpec]:
-    """Check the request and return its runs (same seeds for every algorithm)."""
+    """Check the request and return its runs (same seeds for every algorithm; ``hmfp_config``: HMFP's yml file)."""
     check_env(env_id, [])
     for algo in algos:
         check_algo(algo)
-        path = config_path(algo, None)
+        path = config_path(algo, hmfp_config if algo == "hmfp" else None)
         if path is not None:
             check_config_entry(path, env_id)
     if threshold is None:
         threshold = THRESHOLDS.get(env_id)
     return [
-        RunSpec(algo, env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, threshold)
+        RunSpec(algo, env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, threshold, hmfp_config)
         for algo in algos
         for seed in seeds
     ]
