@@ -208,3 +208,53 @@ def test_two_workers_share_a_benchmark_through_an_optuna_grid_study(tmp_path):
 def test_storage_without_study_name_is_refused(tmp_path):
     with pytest.raises(SystemExit, match="--storage needs --study-name"):
         benchmark_main([*TINY, "--storage", str(tmp_path / "x.log"), "--output", str(tmp_path / "b")])
+
+
+def test_runs_stop_when_the_benchmark_process_is_killed(tmp_path):
+    folder = tmp_path / "bench"
+    command = [
+        sys.executable,
+        "-m",
+        "sb3_hmfp.benchmark",
+        "--env",
+        "Pendulum-v1",
+        "--algos",
+        "hmfp",
+        "--seeds",
+        "0",
+        "--n-timesteps",
+        "100000",
+        "--eval-freq",
+        "1024",
+        "--eval-episodes",
+        "1",
+        "--n-jobs",
+        "1",
+        "--refresh",
+        "1",
+        "--output",
+        str(folder),
+    ]
+    process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    progress = folder / "hmfp_seed0" / "progress.json"
+    deadline = time.time() + 120
+    while time.time() < deadline and not progress.exists():
+        time.sleep(0.5)
+    process.kill()  # the benchmark process only, not its run's process
+    process.wait()
+    deadline = time.time() + 30
+    while time.time() < deadline and _group_alive(process.pid):
+        time.sleep(0.5)
+    orphaned = _group_alive(process.pid)
+    if orphaned:
+        os.killpg(process.pid, signal.SIGKILL)
+    assert not orphaned, "the run went on training after its benchmark process was killed"
+    assert not (folder / "hmfp_seed0" / "result.json").exists()
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+        return True
+    except ProcessLookupError:
+        return False

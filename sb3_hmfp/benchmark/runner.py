@@ -190,6 +190,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         shutil.rmtree(old, ignore_errors=True)
 
     clock = {"start": time.time(), "steps_at_start": int(model.num_timesteps)}
+    parent = os.getppid()
 
     def progress(status: str) -> None:
         last = state["curve"][-1] if state["curve"] else None
@@ -216,6 +217,10 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
             self.segment_start = time.time()
 
         def _on_step(self) -> bool:
+            if os.getppid() != parent:
+                # The benchmark process that started this run was killed: stop now, as it would have had us
+                # stop, rather than go on as an orphan (a restarted benchmark would run this run twice).
+                os._exit(1)
             if self.num_timesteps >= self.next_eval:
                 state["train_seconds"] += time.time() - self.segment_start
                 mean, std, _ = evaluate(spec.eval_episodes)
