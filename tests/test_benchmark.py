@@ -36,6 +36,11 @@ TINY = [
 ]
 
 
+def benchmark_command(*args: str) -> list[str]:
+    """``python -m sb3_hmfp.benchmark ARGS`` as a subprocess command line."""
+    return [sys.executable, "-m", "sb3_hmfp.benchmark", *args]
+
+
 def table_of(report: str) -> str:
     return "\n".join(line for line in report.splitlines() if line.startswith("|") or line.startswith("Speed ratios"))
 
@@ -83,32 +88,8 @@ def test_rerun_skips_finished_runs(tiny_benchmark):
 
 def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     folder = tmp_path / "bench"
-    command = [
-        sys.executable,
-        "-m",
-        "sb3_hmfp.benchmark",
-        "--env",
-        "Pendulum-v1",
-        "--algos",
-        "hmfp",
-        "--seeds",
-        "0",
-        "1",
-        "--n-timesteps",
-        "4096",
-        "--eval-freq",
-        "1024",
-        "--eval-episodes",
-        "1",
-        "--final-eval-episodes",
-        "1",
-        "--n-jobs",
-        "1",
-        "--refresh",
-        "1",
-        "--output",
-        str(folder),
-    ]
+    options = "--env Pendulum-v1 --algos hmfp --seeds 0 1 --n-timesteps 4096 --eval-freq 1024 --eval-episodes 1"
+    command = benchmark_command(*options.split(), "--final-eval-episodes", "1", "--refresh", "1", "--output", str(folder))
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint_state = folder / "hmfp_seed1" / "checkpoint" / "state.json"
     deadline = time.time() + 240
@@ -165,30 +146,8 @@ def test_episode_metrics_record_walker_hull_velocity():
 
 def test_two_workers_share_a_benchmark_through_an_optuna_grid_study(tmp_path):
     storage = str(tmp_path / "bench.log")
-    command = [
-        sys.executable,
-        "-m",
-        "sb3_hmfp.benchmark",
-        "--env",
-        "Pendulum-v1",
-        "--algos",
-        "hmfp",
-        "ppo",
-        "--seeds",
-        "0",
-        "--n-timesteps",
-        "1024",
-        "--eval-freq",
-        "1024",
-        "--eval-episodes",
-        "1",
-        "--final-eval-episodes",
-        "1",
-        "--storage",
-        storage,
-        "--study-name",
-        "grid",
-    ]
+    options = "--env Pendulum-v1 --algos hmfp ppo --seeds 0 --n-timesteps 1024 --eval-freq 1024 --eval-episodes 1"
+    command = benchmark_command(*options.split(), "--final-eval-episodes", "1", "--storage", storage, "--study-name", "grid")
     workers = [
         subprocess.Popen([*command, "--output", str(tmp_path / f"machine{i}")], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         for i in range(2)
@@ -212,29 +171,8 @@ def test_storage_without_study_name_is_refused(tmp_path):
 
 def test_runs_stop_when_the_benchmark_process_is_killed(tmp_path):
     folder = tmp_path / "bench"
-    command = [
-        sys.executable,
-        "-m",
-        "sb3_hmfp.benchmark",
-        "--env",
-        "Pendulum-v1",
-        "--algos",
-        "hmfp",
-        "--seeds",
-        "0",
-        "--n-timesteps",
-        "100000",
-        "--eval-freq",
-        "1024",
-        "--eval-episodes",
-        "1",
-        "--n-jobs",
-        "1",
-        "--refresh",
-        "1",
-        "--output",
-        str(folder),
-    ]
+    options = "--env Pendulum-v1 --algos hmfp --seeds 0 --n-timesteps 100000 --eval-freq 1024 --eval-episodes 1"
+    command = benchmark_command(*options.split(), "--refresh", "1", "--output", str(folder))
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     progress = folder / "hmfp_seed0" / "progress.json"
     deadline = time.time() + 120
