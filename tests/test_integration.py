@@ -5,6 +5,7 @@ import os
 import gymnasium as gym
 import pandas as pd
 import pytest
+import torch as th
 from envs import DictObsWrapper
 from stable_baselines3.common.callbacks import (
     CheckpointCallback,
@@ -132,3 +133,23 @@ def test_function_callback_is_still_called():
     model = HMFP("MlpPolicy", "Pendulum-v1", seed=0, **TINY)
     model.learn(64, callback=on_step)
     assert len(calls) == 64 and model.replay_buffer.size() == 64
+
+
+@pytest.mark.parametrize("squash_output", [False, True])
+def test_gsde_exploration_with_and_without_squashing(squash_output):
+    model = HMFP(
+        "MlpPolicy",
+        "Pendulum-v1",
+        use_sde=True,
+        sde_sample_freq=4,
+        policy_kwargs=dict(squash_output=squash_output),
+        seed=0,
+        **TINY,
+    )
+    model.learn(3 * TINY["n_steps"])
+    actions = model.replay_buffer.actions[: model.replay_buffer.size()]
+    assert abs(actions).max() <= 1.0  # stored in the [-1, 1] critic scale either way
+    assert model._n_off_policy_updates == 3 * TINY["n_off_policy_updates"]
+    with th.no_grad():
+        mu = model.policy.critic_action(model.policy.obs_to_tensor(model.env.reset())[0])
+    assert abs(mu).max() <= 1.0
