@@ -86,6 +86,7 @@ def test_rerun_skips_finished_runs(tiny_benchmark):
     assert time.time() - start < 60
 
 
+@pytest.mark.slow
 def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     folder = tmp_path / "bench"
     options = "--env Pendulum-v1 --algos hmfp --seeds 0 1 --n-timesteps 4096 --eval-freq 1024 --eval-episodes 1"
@@ -144,6 +145,7 @@ def test_episode_metrics_record_walker_hull_velocity():
     assert metrics.episodes[-1]["avg100_reward"] == pytest.approx(np.mean([e["reward"] for e in metrics.episodes]))
 
 
+@pytest.mark.slow
 def test_two_workers_share_a_benchmark_through_an_optuna_grid_study(tmp_path):
     storage = str(tmp_path / "bench.log")
     options = "--env Pendulum-v1 --algos hmfp ppo --seeds 0 --n-timesteps 1024 --eval-freq 1024 --eval-episodes 1"
@@ -169,6 +171,7 @@ def test_storage_without_study_name_is_refused(tmp_path):
         benchmark_main([*TINY, "--storage", str(tmp_path / "x.log"), "--output", str(tmp_path / "b")])
 
 
+@pytest.mark.slow
 def test_runs_stop_when_the_benchmark_process_is_killed(tmp_path):
     folder = tmp_path / "bench"
     options = "--env Pendulum-v1 --algos hmfp --seeds 0 --n-timesteps 100000 --eval-freq 1024 --eval-episodes 1"

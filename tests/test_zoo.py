@@ -138,6 +138,7 @@ def _two_workers(tmp_path: pathlib.Path, storage: str, study: str) -> str:
     return printed
 
 
+@pytest.mark.slow
 def test_two_workers_share_one_study_on_a_journal_file(tmp_path):
     storage = str(tmp_path / "study.log")
     _two_workers(tmp_path, storage, "shared")
@@ -145,6 +146,7 @@ def test_two_workers_share_one_study_on_a_journal_file(tmp_path):
     assert sorted(t.number for t in trials) == [0, 1, 2, 3]
 
 
+@pytest.mark.slow
 def test_two_workers_share_one_study_on_postgresql(tmp_path):
     with postgres_server() as url:
         url = url.replace("postgres@", "postgres:pw-SECRET@")  # the server trusts loopback: any password works
@@ -160,6 +162,7 @@ def test_two_workers_share_one_study_on_postgresql(tmp_path):
                 assert b"pw-SECRET" not in path.read_bytes(), path
 
 
+@pytest.mark.slow
 def test_killed_sweep_keeps_its_trials_and_goes_on(tmp_path):
     storage = str(tmp_path / "study.log")
     command = SWEEP + ["--storage", storage, "--study-name", "resumed"]
@@ -221,6 +224,7 @@ def _create_schema(url: str, start: float) -> None:
     ensure_rdb_schema(url)
 
 
+@pytest.mark.slow
 def test_workers_racing_to_create_the_schema_all_succeed():
     import concurrent.futures
     import multiprocessing
