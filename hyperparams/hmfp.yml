@@ -48,7 +48,7 @@ Pendulum-v1:
   n_off_policy_updates: 256
   off_policy_batch_size: 128
 
-# Hand-set, not yet run: the walker entry with rl-zoo's PPO Hardcore choices (ent_coef 0.001, lin_
+# Hand-set, not yet run (reached: nothing measured yet): the walker entry with rl-zoo's PPO Hardcore choices (ent_coef 0.001, lin_
 # schedules) and a larger buffer; the budget is rl-zoo's PPO one. To be tuned (issue on the walker target).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7
@@ -77,7 +77,8 @@ BipedalWalkerHardcore-v3:
 
 # Hand-set from rl-zoo's PPO entry (gae_lambda 0.98, n_epochs 4, ent_coef 0.01) with the walker's
 # off-policy part; gamma 0.99 (not PPO's 0.999) for the Q target. Budget: rl-zoo's DDPG one.
-# Reached: see benchmarks/NOTES.md.
+# Reached: IQM 34.5 [-37.7, 109.9] (100 episodes) after 100k steps, 3 seeds (PPO: -88.5), far from the
+# 200 of "solved": benchmarks/results/LunarLanderContinuous-v3.
 LunarLanderContinuous-v3:
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
@@ -101,7 +102,10 @@ LunarLanderContinuous-v3:
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[256, 256]))"
 
 # rl-zoo's tuned PPO entry (gSDE, tiny rollouts) plus 2 off-policy updates per 8-step rollout
-# (0.25 per env step). Hand-set, not yet run.
+# (0.25 per env step). Hand-set. Reached: -2.0 (5 episodes) after 20k steps, seed 0 -- NOT solved (the car
+# never found the flag; PPO's entry reaches ~90 in rl-zoo): to be tuned. Run with
+# `python -m sb3_hmfp.train --algo hmfp --env MountainCarContinuous-v0 --eval-freq 5000 --eval-episodes 5 --seed 0`
+# (6.4 min here: 2,500 tiny PPO updates).
 MountainCarContinuous-v0:
   n_timesteps: !!float 20000
   policy: 'MlpPolicy'
