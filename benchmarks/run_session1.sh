@@ -13,6 +13,7 @@ if [ "$queue" = lunar ]; then
 else
     python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp ppo --seeds 0 1 2 --n-timesteps 200000 \
         --eval-freq 40000 --n-jobs 1 --output benchmarks/results/BipedalWalker-v3
-    python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos ddpg --seeds 0 1 2 --n-timesteps 40000 \
-        --eval-freq 40000 --n-jobs 1 --output benchmarks/results/BipedalWalker-v3
+    # Not run in the first session (it did not fit): DDPG on the walker at a matched budget, e.g.
+    # python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos ddpg --seeds 0 1 2 --n-timesteps 40000 \
+    #     --eval-freq 40000 --n-jobs 1 --output benchmarks/results/BipedalWalker-v3
 fi
