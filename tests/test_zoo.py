@@ -212,6 +212,18 @@ def test_bad_input_gets_one_clear_line(args, message):
     assert "s3cret" not in result.stderr + result.stdout
 
 
+def test_password_moves_to_the_environment_only_for_postgresql(monkeypatch):
+    from sb3_hmfp.zoo.cli import move_password_to_environment
+
+    monkeypatch.setenv("PGPASSWORD", "restored after the test")
+    monkeypatch.delenv("PGPASSWORD")
+    assert move_password_to_environment("logs/optuna/study.log") == "logs/optuna/study.log"
+    assert move_password_to_environment("sqlite:///study.db") == "sqlite:///study.db"
+    assert "PGPASSWORD" not in os.environ
+    assert move_password_to_environment("postgresql://me:pw@db:5432/optuna") == "postgresql://me@db:5432/optuna"
+    assert os.environ["PGPASSWORD"] == "pw"
+
+
 def test_hide_password():
     assert hide_password("postgresql://me:pw@db.example:5432/optuna") == "postgresql://me:***@db.example:5432/optuna"
     assert hide_password("sqlite:///study.db") == "sqlite:///study.db"

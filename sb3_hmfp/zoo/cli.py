@@ -157,6 +157,8 @@ def move_password_to_environment(storage: str) -> str:
     """
     from sqlalchemy.engine import make_url
 
+    if "://" not in storage:  # a journal file: no password
+        return storage
     url = make_url(storage)
     if url.get_backend_name() != "postgresql" or url.password is None:
         return storage
