@@ -10,7 +10,20 @@ from torch import nn
 DEFAULT_HYPERPARAMS = pathlib.Path(__file__).resolve().parent.parent / "hyperparams" / "hmfp.yml"
 
 #: Keys of an rl-zoo entry that describe the experiment rather than the algorithm.
-EXPERIMENT_KEYS = ("n_timesteps", "n_envs", "normalize", "env_wrapper", "frame_stack", "callback", "policy")
+EXPERIMENT_KEYS = frozenset(
+    {
+        "n_timesteps",
+        "n_envs",
+        "normalize",
+        "policy",
+        "env_wrapper",
+        "vec_env_wrapper",
+        "frame_stack",
+        "callback",
+        "monitor_kwargs",
+        "env_kwargs",
+    }
+)
 
 
 def linear_schedule(initial_value: float):

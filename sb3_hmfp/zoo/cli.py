@@ -22,22 +22,8 @@ import gymnasium as gym
 import yaml
 
 from sb3_hmfp import HMFP
-from sb3_hmfp.config import DEFAULT_HYPERPARAMS
+from sb3_hmfp.config import DEFAULT_HYPERPARAMS, EXPERIMENT_KEYS
 from sb3_hmfp.zoo.registration import ALGO_NAME, register
-
-#: Keys of an rl-zoo config entry that configure the experiment rather than the algorithm.
-ZOO_EXPERIMENT_KEYS = {
-    "n_timesteps",
-    "n_envs",
-    "normalize",
-    "policy",
-    "env_wrapper",
-    "vec_env_wrapper",
-    "frame_stack",
-    "callback",
-    "monitor_kwargs",
-    "env_kwargs",
-}
 
 
 class UsageError(Exception):
@@ -103,7 +89,7 @@ def check_config_entry(path: pathlib.Path, env_id: str) -> None:
 
 def check_hmfp_hyperparams(overrides: dict[str, Any]) -> None:
     accepted = set(inspect.signature(HMFP.__init__).parameters) - {"self", "env", "_init_setup_model"}
-    accepted |= ZOO_EXPERIMENT_KEYS
+    accepted |= EXPERIMENT_KEYS
     for name in overrides:
         if name not in accepted:
             raise UsageError(f"-params: HMFP takes no hyperparameter {name!r}{_close_matches(name, sorted(accepted))}")
