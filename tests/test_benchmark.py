@@ -70,6 +70,34 @@ def test_tiny_benchmark_writes_results_table_and_figures(tiny_benchmark):
     assert ppo["critic_loss_key"] == "train/value_loss" and hmfp["critic_loss_key"] == "train/critic_loss"
 
 
+def test_report_gives_each_algorithms_best_evaluation_and_time_to_threshold(tiny_benchmark):
+    summary = json.loads((tiny_benchmark / "summary.json").read_text())
+    for algo in ["hmfp", "ppo"]:
+        bests, seconds = [], []
+        for seed in [0, 1]:
+            curve = np.genfromtxt(tiny_benchmark / f"{algo}_seed{seed}" / "curve.csv", delimiter=",", names=True)
+            bests.append(np.max(curve["mean_return"]))
+            hits = curve["train_seconds"][curve["mean_return"] >= summary["threshold"]]
+            if len(hits):
+                seconds.append(hits[0])
+        row = summary["algos"][algo]
+        # IQM of two values trims nothing: the mean of each seed's best evaluation.
+        assert row["best_eval_iqm"] == pytest.approx(np.mean(bests))
+        assert row["threshold_median_seconds"] == (pytest.approx(np.median(seconds)) if seconds else None)
+    report = (tiny_benchmark / "report.md").read_text()
+    assert "best eval IQM" in report and "training minutes to -200" in report
+    assert f"`{json.loads((tiny_benchmark / 'meta.json').read_text())['commands'][0]['command']}`" in report
+
+
+def test_progress_shows_a_run_finished_at_a_smaller_budget_as_waiting(tiny_benchmark):
+    from sb3_hmfp.benchmark.suite import make_specs, progress_lines
+
+    same = make_specs("Pendulum-v1", ["hmfp"], [0], 2048, 1024, 1, 2, None)
+    larger = make_specs("Pendulum-v1", ["hmfp"], [0], 100_000, 1024, 1, 2, None)
+    assert progress_lines(tiny_benchmark, same)[0].endswith("done")
+    assert progress_lines(tiny_benchmark, larger)[0].endswith("waiting")
+
+
 def test_report_subcommand_rebuilds_the_same_table(tiny_benchmark, capsys):
     before = (tiny_benchmark / "report.md").read_text()
     (tiny_benchmark / "report.md").unlink()

@@ -81,6 +81,14 @@ def summarize(folder: pathlib.Path) -> dict:
             hits = [r["threshold_timesteps"] for r in finished if r["threshold_timesteps"] is not None]
             row["threshold_reached"] = len(hits)
             row["threshold_median_timesteps"] = float(np.median(hits)) if hits else None
+            seconds = [r["threshold_seconds"] for r in finished if r.get("threshold_seconds") is not None]
+            row["threshold_median_seconds"] = float(np.median(seconds)) if seconds else None
+            train_seconds = [r["train_seconds"] for r in finished if r.get("train_seconds") is not None]
+            row["train_minutes_max"] = max(train_seconds) / 60 if train_seconds else None
+        # Each run's best evaluation (10-episode mean), so that a run that never reaches the threshold shows how close.
+        bests = [max(p["mean_return"] for p in _curve(e)) for e in entries if _curve(e)]
+        if bests:
+            row["best_eval_iqm"], row["best_eval_ci_low"], row["best_eval_ci_high"] = iqm_interval(np.array(bests))
         at_matched = [next((p["mean_return"] for p in _curve(e) if p["timesteps"] >= matched), None) for e in entries]
         at_matched = np.array([x for x in at_matched if x is not None])
         if len(at_matched) and matched > 0:
@@ -103,9 +111,10 @@ def markdown_table(summary: dict) -> str:
     threshold = summary["threshold"]
     lines = [
         f"| algorithm | runs finished | env steps | final return IQM [95% CI] | final mean ± std | "
-        f"eval IQM at {summary['matched_timesteps']:,} steps | steps to {_fmt(threshold, 0)} (median, reached) | "
-        f"env steps/s | peak memory (MiB) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        f"eval IQM at {summary['matched_timesteps']:,} steps | best eval IQM [95% CI] | "
+        f"steps to {_fmt(threshold, 0)} (median, reached) | training minutes to {_fmt(threshold, 0)} (median) | "
+        f"longest run (training minutes) | env steps/s | peak memory (MiB) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for algo, row in summary["algos"].items():
         final = (
@@ -119,6 +128,13 @@ def markdown_table(summary: dict) -> str:
             if "matched_iqm" in row
             else "—"
         )
+        best = (
+            f"{_fmt(row.get('best_eval_iqm'))} [{_fmt(row.get('best_eval_ci_low'))}, {_fmt(row.get('best_eval_ci_high'))}]"
+            if "best_eval_iqm" in row
+            else "—"
+        )
+        seconds = row.get("threshold_median_seconds")
+        minutes = _fmt(None if seconds is None else seconds / 60)
         hit = (
             f"{_fmt(row.get('threshold_median_timesteps'), 0)} ({row['threshold_reached']}/{row['finished']})"
             if "threshold_reached" in row
@@ -126,7 +142,8 @@ def markdown_table(summary: dict) -> str:
         )
         lines.append(
             f"| {algo} | {row['finished']}/{row['runs']} | {_fmt(row.get('timesteps'), 0)} | {final} | {mean} | "
-            f"{matched} | {hit} | {_fmt(row.get('steps_per_second'), 0)} | {_fmt(row.get('peak_memory_mb'), 0)} |"
+            f"{matched} | {best} | {hit} | {minutes} | {_fmt(row.get('train_minutes_max'))} | "
+            f"{_fmt(row.get('steps_per_second'), 0)} | {_fmt(row.get('peak_memory_mb'), 0)} |"
         )
     ratios = summary.get("speed_ratios", {})
     if ratios:
@@ -224,12 +241,16 @@ def write_report(folder: str | pathlib.Path) -> str:
     images = figures(folder)
     last = meta["commands"][-1]
     machine = last["machine"]
+    commands = [f"- {entry['date']}: `{entry['command']}`" for entry in meta["commands"]]
     text = "\n".join(
         [
             f"# Benchmark: {summary['env_id']}",
             "",
-            f"Command: `{last['command']}`  ",
-            f"Date: {last['date']}; machine: {machine['cpu']}, {machine['cores']} cores, "
+            "Commands that built this folder (a run started again with a larger budget resumes from its checkpoint):",
+            "",
+            *commands,
+            "",
+            f"Machine (last command): {machine['cpu']}, {machine['cores']} cores, "
             f"{machine['torch_threads_per_run']} torch thread per run; commit {machine['commit'][:10]}"
             f"{' (with uncommitted changes)' if machine['uncommitted_changes'] else ''}.  ",
             "Versions: " + ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v) + ".",
@@ -237,7 +258,9 @@ def write_report(folder: str | pathlib.Path) -> str:
             f"Protocol: deterministic evaluation on a separate env every {meta['protocol']['eval_freq']:,} env steps "
             f"({meta['protocol']['eval_episodes']} episodes), final evaluation over {meta['protocol']['final_eval_episodes']} "
             "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
-            "Training wall-clock excludes evaluation and checkpoint time.",
+            "Training wall-clock excludes evaluation and checkpoint time; it is measured on a shared machine (up to "
+            "n-jobs runs at once, plus any other benchmark started beside them), so compare speeds within one table. "
+            "Best eval: IQM over seeds of each run's best periodic evaluation.",
             "",
             table,
             "",

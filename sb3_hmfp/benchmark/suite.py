@@ -148,11 +148,14 @@ def progress_lines(folder: pathlib.Path, specs: list[RunSpec]) -> list[str]:
         speed = progress.get("steps_per_second")
         eta = max(spec.n_timesteps - progress["timesteps"], 0) / speed if speed else None
         last = progress.get("last_eval")
+        done = progress["status"] == "finished" and progress["timesteps"] >= spec.n_timesteps
+        # A run finished at a smaller budget waits for a worker to extend it: its old speed says nothing yet.
+        state = "done" if done else ("waiting" if progress["status"] == "finished" else "ETA " + _format_eta(eta))
         lines.append(
             f"{spec.name:>16}: {progress['timesteps']:>9,}/{spec.n_timesteps:,} steps  "
             f"last eval {'—' if last is None else f'{last:8.1f}'}  "
             f"{'' if not speed else f'{speed:6.0f} steps/s'}  "
-            f"{'done' if progress['status'] == 'finished' else 'ETA ' + _format_eta(eta)}"
+            f"{state}"
         )
     return lines
 
