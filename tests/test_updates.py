@@ -8,6 +8,8 @@ import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
 
 from sb3_hmfp import HMFP
 
@@ -133,6 +135,55 @@ def test_without_off_policy_updates_the_step_is_sb3_ppo(n_off_policy_updates, sa
         assert (
             hmfp.logger.name_to_value["train/policy_gradient_loss"] == ppo.logger.name_to_value["train/policy_gradient_loss"]
         )
+
+
+def test_the_ppo_step_after_off_policy_updates_is_sb3_ppos_step():
+    # PPO clips the gradient norm over every policy parameter, the critic's included: gradients the
+    # off-policy updates leave behind would shrink PPO's next minibatch steps.
+    hmfp = filled_model(n_off_policy_updates=4)
+    hmfp._current_progress_remaining = 1.0
+    hmfp._train_off_policy()
+    assert hmfp._n_off_policy_updates >= 4
+    assert all(p.grad is None or not p.grad.any() for p in hmfp.policy.critic.parameters())
+    hmfp.policy.optimizer = type(hmfp.policy.optimizer)(
+        hmfp.policy.optimizer.param_groups[0]["params"], lr=1e-3, eps=1e-5
+    )
+    ppo = _ppo_twin(hmfp)
+    for model, step in ((hmfp, hmfp._train_on_policy), (ppo, ppo.train)):
+        model._current_progress_remaining = 1.0
+        np.random.seed(123)
+        th.manual_seed(123)
+        step()
+    hmfp_params = dict(hmfp.policy.named_parameters())
+    assert all(th.equal(hmfp_params[name], param) for name, param in ppo.policy.named_parameters())
+
+
+class BatchNormExtractor(BaseFeaturesExtractor):
+    """Features with batch norm, whose running statistics the targets must follow."""
+
+    def __init__(self, observation_space):
+        super().__init__(observation_space, features_dim=8)
+        self.net = nn.Sequential(nn.Linear(observation_space.shape[0], 8), nn.BatchNorm1d(8))
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        return self.net(observations)
+
+
+def test_targets_copy_batch_norm_statistics():
+    model = filled_model(n_off_policy_updates=2, policy_kwargs=dict(features_extractor_class=BatchNormExtractor))
+    model._current_progress_remaining = 1.0
+    model._train_on_policy()
+    model.n_off_policy_updates = 2
+    model._train_off_policy()
+    pairs = [
+        (model.policy.critic.features_extractor, model.policy.critic_target.features_extractor),
+        (model.policy.pi_features_extractor, model.policy.actor_target.features_extractor),
+    ]
+    for online, target in pairs:
+        online_bn, target_bn = online.net[1], target.net[1]
+        assert online_bn.running_mean.abs().sum() > 0
+        assert th.equal(online_bn.running_mean, target_bn.running_mean)
+        assert th.equal(online_bn.running_var, target_bn.running_var)
 
 
 def test_ppo_optimizer_covers_exactly_the_actor_and_value_head():

@@ -13,7 +13,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
-from stable_baselines3.common.utils import FloatSchedule, polyak_update, update_learning_rate
+from stable_baselines3.common.utils import FloatSchedule, get_parameters_by_name, polyak_update, update_learning_rate
 from torch.nn import functional as F
 
 from sb3_hmfp.hmfp.policies import MU_BOUNDS, CnnPolicy, HMFPPolicy, MlpPolicy, MultiInputPolicy
@@ -316,10 +316,13 @@ class HMFP(PPO):
                 actor_loss, actor_q = self._update_actor(batch.observations)
                 actor_losses.append(actor_loss)
                 actor_qs.append(actor_q)
-                # Step 12: Polyak averaging of both targets.
-                polyak_update(self.policy.critic.parameters(), self.policy.critic_target.parameters(), self.tau)
-                polyak_update(self.policy.deterministic_actor_parameters(), self.policy.actor_target.parameters(), self.tau)
+                self._update_targets()
 
+        # PPO's optimiser does not hold the critic, but PPO clips the gradient norm over every policy parameter:
+        # gradients left here (critic regression, and the actor step's backward through Q) would shrink PPO's
+        # next minibatch steps. Clear them, as an update that owns its gradients should.
+        self.policy.critic.optimizer.zero_grad(set_to_none=True)
+        self.policy.actor_optimizer.zero_grad(set_to_none=True)
         self.logger.record("train/n_off_policy_updates", self._n_off_policy_updates)
         self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
         self.logger.record("train/critic_learning_rate", critic_lr)
@@ -327,6 +330,16 @@ class HMFP(PPO):
         if actor_losses:
             self.logger.record("train/off_policy_actor_loss", float(np.mean(actor_losses)))
             self.logger.record("train/actor_q", float(np.mean(actor_qs)))
+
+    def _update_targets(self) -> None:
+        # Step 12: Polyak averaging of both targets; batch-norm running statistics are copied, as SB3's TD3 does.
+        online_actor = self.policy._online_deterministic_actor()
+        polyak_update(self.policy.critic.parameters(), self.policy.critic_target.parameters(), self.tau)
+        polyak_update(online_actor.parameters(), self.policy.actor_target.parameters(), self.tau)
+        for online, target in ((self.policy.critic, self.policy.critic_target), (online_actor, self.policy.actor_target)):
+            stats = get_parameters_by_name(online, ["running_"])
+            if stats:
+                polyak_update(stats, get_parameters_by_name(target, ["running_"]), 1.0)
 
     def _update_critic(self, batch: Any) -> float:
         with th.no_grad():
