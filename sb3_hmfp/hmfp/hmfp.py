@@ -89,7 +89,8 @@ class HMFP(PPO):
         critic but leaves the actor to PPO
     :param mu_bound: How mu_theta(s) is kept inside the action bounds for the Q-gradient: ``"clip"``
         (clamp; the gradient passes except where it would push an out-of-bounds mean further out),
-        ``"tanh"`` (squash) or ``"none"``
+        ``"tanh"`` (squash; an ablation only: Q is then asked about tanh(mu) while the env executes and the
+        target evaluates clip(mu), so the actor is pushed further out than Q's best action) or ``"none"``
     :param n_critics: Number of Q-networks (1: DDPG; 2: TD3's clipped double-Q)
     :param policy_delay: The actor and the targets are updated once every ``policy_delay`` critic updates
     :param target_policy_noise: Std of the Gaussian noise added to the target action (TD3 smoothing),
