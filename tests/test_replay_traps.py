@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import torch as th
 from envs import counter_env
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from sb3_hmfp import HMFP
@@ -40,6 +41,29 @@ def test_terminal_observation_is_next_observation():
     np.testing.assert_array_equal(obs, [0, 1, 2, 3, 4, 0, 1, 2, 3, 4, 0, 1])
     # s' of the last step of each episode is the terminal observation 5, not the reset observation 0.
     np.testing.assert_array_equal(next_obs, [1, 2, 3, 4, 5, 1, 2, 3, 4, 5, 1, 2])
+
+
+class StopAfter(BaseCallback):
+    """Stops ``collect_rollouts`` at its ``n``-th env step (as StopTrainingOnRewardThreshold may)."""
+
+    def __init__(self, n: int):
+        super().__init__()
+        self.n = n
+
+    def _on_step(self) -> bool:
+        return self.n_calls < self.n
+
+
+def test_transitions_stay_chained_after_a_callback_stops_learning():
+    # A stopped rollout leaves PPO's ``_last_obs`` one step behind the env; the next
+    # ``learn(reset_num_timesteps=False)`` must still store s = the previous s'.
+    model = make_model(DummyVecEnv([counter_env]))
+    model.learn(N_STEPS, callback=StopAfter(3))
+    model.learn(N_STEPS, reset_num_timesteps=False)
+    obs, next_obs = collected(model, "observations")[:, 0], collected(model, "next_observations")[:, 0]
+    assert len(obs) == 3 + N_STEPS
+    np.testing.assert_array_equal(obs[:8], [0, 1, 2, 3, 4, 0, 1, 2])
+    np.testing.assert_array_equal(next_obs[:8], [1, 2, 3, 4, 5, 1, 2, 3])
 
 
 def test_truncation_is_not_termination_for_the_q_target():

@@ -275,10 +275,16 @@ class HMFP(PPO):
         """
         buffer_actions = self.policy.scale_action(applied_actions)
         # ``_store_transition`` advances ``_last_obs`` as the off-policy loop expects; the rollout
-        # loop still needs the pre-step observation for its own buffer and advances it itself.
-        last_obs = self._last_obs
+        # loop still needs its own ``_last_obs`` and advances it itself. The replay side keeps its own
+        # copy: when a callback stops ``collect_rollouts`` early, PPO's ``_last_obs`` is left one step
+        # behind the env, and the next ``learn(reset_num_timesteps=False)`` would store a transition
+        # whose s is not the previous s'.
+        rollout_last_obs = self._last_obs
+        if getattr(self, "_replay_last_obs", None) is not None:
+            self._last_obs = self._replay_last_obs
         OffPolicyAlgorithm._store_transition(self, self.replay_buffer, buffer_actions, new_obs, rewards, dones, infos)  # type: ignore[arg-type]
-        self._last_obs = last_obs
+        self._replay_last_obs = self._last_obs
+        self._last_obs = rollout_last_obs
 
     save_replay_buffer = OffPolicyAlgorithm.save_replay_buffer
     load_replay_buffer = OffPolicyAlgorithm.load_replay_buffer
@@ -395,6 +401,18 @@ class HMFP(PPO):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+    def _setup_learn(
+        self,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        reset_num_timesteps: bool = True,
+        tb_log_name: str = "run",
+        progress_bar: bool = False,
+    ) -> tuple[int, BaseCallback]:
+        if reset_num_timesteps or self._last_obs is None:
+            self._replay_last_obs = None  # the env is reset: the replay side starts from its first observation
+        return super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "critic_lr_schedule", "actor_lr_schedule"]
