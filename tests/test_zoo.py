@@ -248,3 +248,22 @@ def test_workers_racing_to_create_the_schema_all_succeed():
             for future in [pool.submit(_create_schema, url, start) for _ in range(4)]:
                 future.result()
         assert optuna.get_all_study_summaries(storage=url) == []
+
+
+def test_hmfp_learning_rates_take_rl_zoo_linear_schedules():
+    from rl_zoo3.exp_manager import ExperimentManager
+
+    from sb3_hmfp.zoo.registration import register
+
+    register()
+    register()  # idempotent: the conversion is not stacked
+    hyperparams = ExperimentManager._preprocess_schedules(
+        {"learning_rate": "lin_3e-4", "actor_learning_rate": "lin_1e-4", "critic_learning_rate": 1e-3}
+    )
+    assert hyperparams["learning_rate"](0.5) == pytest.approx(1.5e-4)
+    assert hyperparams["actor_learning_rate"](0.5) == pytest.approx(5e-5)
+    assert hyperparams["critic_learning_rate"] == 1e-3
+    model = HMFP("MlpPolicy", "Pendulum-v1", n_steps=64, **hyperparams)
+    assert model.actor_lr_schedule(0.25) == pytest.approx(2.5e-5)
+    with pytest.raises(ValueError, match="actor_learning_rate: 'exp_1e-4'"):
+        ExperimentManager._preprocess_schedules({"actor_learning_rate": "exp_1e-4"})

@@ -1,11 +1,46 @@
 """Register HMFP with rl-zoo's algorithm, sampler and converter tables."""
 
+from typing import Any
+
 from rl_zoo3 import hyperparams_opt, utils
+from rl_zoo3.exp_manager import ExperimentManager
+from rl_zoo3.utils import SimpleLinearSchedule
 
 from sb3_hmfp import HMFP
 from sb3_hmfp.zoo.sampler import convert_hmfp_params, sample_hmfp_params
 
 ALGO_NAME = "hmfp"
+
+#: HMFP's own learning rates, which accept rl-zoo's ``lin_<initial value>`` schedules like ``learning_rate``.
+SCHEDULE_KEYS = ("actor_learning_rate", "critic_learning_rate")
+
+
+def preprocess_hmfp_schedules(hyperparams: dict[str, Any]) -> dict[str, Any]:
+    """
+    Turn ``lin_<x>`` strings of :data:`SCHEDULE_KEYS` into rl-zoo's linear schedules (rl-zoo itself only
+    converts ``learning_rate``, ``clip_range``, ``clip_range_vf`` and ``delta_std``).
+
+    :raises ValueError: naming the key when a string value is not ``lin_<number>``
+    """
+    for key in SCHEDULE_KEYS:
+        value = hyperparams.get(key)
+        if not isinstance(value, str):
+            continue
+        kind, _, initial = value.partition("_")
+        try:
+            if kind != "lin":
+                raise ValueError
+            hyperparams[key] = SimpleLinearSchedule(float(initial))
+        except ValueError:
+            raise ValueError(f"Invalid value for {key}: {value!r} (expected a number or 'lin_<initial value>')") from None
+    return hyperparams
+
+
+def _preprocess_schedules(hyperparams: dict[str, Any]) -> dict[str, Any]:
+    return preprocess_hmfp_schedules(_rl_zoo_preprocess_schedules(hyperparams))
+
+
+_rl_zoo_preprocess_schedules = ExperimentManager._preprocess_schedules
 
 
 def register() -> None:
@@ -13,3 +48,4 @@ def register() -> None:
     utils.ALGOS[ALGO_NAME] = HMFP
     hyperparams_opt.HYPERPARAMS_SAMPLER[ALGO_NAME] = sample_hmfp_params
     hyperparams_opt.HYPERPARAMS_CONVERTER[ALGO_NAME] = convert_hmfp_params
+    ExperimentManager._preprocess_schedules = staticmethod(_preprocess_schedules)  # type: ignore[method-assign]
