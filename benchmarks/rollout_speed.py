@@ -4,8 +4,9 @@ Env steps per second of HMFP against SB3 PPO at the same rollout settings (issue
     python benchmarks/rollout_speed.py --env BipedalWalker-v3 --warmup 12288 --measure 20480
 
 Every variant takes the ``env`` entry of ``--hyperparams`` (default ``hyperparams/hmfp.yml``: n_envs,
-n_steps, PPO epochs and batch, network sizes, VecNormalize), one torch thread, and is timed over ``--measure`` env steps after ``--warmup``
-untimed steps (past ``learning_starts``, so that the off-policy loop runs in every timed rollout):
+n_steps, PPO epochs and batch, network sizes, VecNormalize), one torch thread, and is timed over
+``--measure`` env steps after ``--warmup`` untimed steps (past ``learning_starts``, so that the off-policy
+loop runs in every timed rollout):
 
 - ``ppo``: SB3's PPO with the entry's PPO arguments (what HMFP is without its off-policy half);
 - ``hmfp_0``: HMFP with ``n_off_policy_updates=0`` (PPO plus replay feeding: the feeder's cost);
