@@ -106,12 +106,30 @@ def test_report_subcommand_rebuilds_the_same_table(tiny_benchmark, capsys):
     assert table_of(capsys.readouterr().out) == table_of(before)
 
 
+def test_report_rebuilds_from_the_committed_files_alone(tiny_benchmark, tmp_path, capsys):
+    # Checkpoints (and rl-zoo logs, progress) are git-ignored: a clone has only what .gitignore lets through.
+    clone = tmp_path / "clone"
+    clone.mkdir()
+    (clone / "meta.json").write_text((tiny_benchmark / "meta.json").read_text())
+    for run in ["hmfp_seed0", "hmfp_seed1", "ppo_seed0", "ppo_seed1"]:
+        (clone / run).mkdir()
+        for name in ["result.json", "curve.csv", "episodes.csv"]:
+            (clone / run / name).write_bytes((tiny_benchmark / run / name).read_bytes())
+    benchmark_main(["report", str(clone)])
+    assert table_of((clone / "report.md").read_text()) == table_of((tiny_benchmark / "report.md").read_text())
+    for name in ["returns.png", "episodes_hmfp.png", "episodes_ppo.png"]:
+        assert (clone / name).exists(), name
+
+
 def test_rerun_skips_finished_runs(tiny_benchmark):
-    stamp = os.path.getmtime(tiny_benchmark / "hmfp_seed0" / "result.json")
-    start = time.time()
+    runs = ["hmfp_seed0", "hmfp_seed1", "ppo_seed0", "ppo_seed1"]
+    stamps = {run: os.path.getmtime(tiny_benchmark / run / "result.json") for run in runs}
+    logs = {run: sorted((tiny_benchmark / run / "zoo").rglob("*")) for run in runs}
     benchmark_main([*TINY, "--output", str(tiny_benchmark)])
-    assert os.path.getmtime(tiny_benchmark / "hmfp_seed0" / "result.json") == stamp
-    assert time.time() - start < 60
+    for run in runs:
+        # Nothing rewritten and no new rl-zoo experiment folder: the run was not trained again.
+        assert os.path.getmtime(tiny_benchmark / run / "result.json") == stamps[run]
+        assert sorted((tiny_benchmark / run / "zoo").rglob("*")) == logs[run]
 
 
 @pytest.mark.slow

@@ -1,5 +1,6 @@
 """Build a benchmark's report (markdown table, PNG figures, summary JSON) from its saved results only."""
 
+import csv
 import json
 import pathlib
 
@@ -32,6 +33,8 @@ def load_runs(folder: pathlib.Path) -> dict[str, list[dict]]:
         state = read_state(run_dir)
         if state is None and (run_dir / "state.json").exists():  # gathered from a distributed benchmark
             state = json.loads((run_dir / "state.json").read_text())
+        if state is None and (run_dir / "curve.csv").exists():  # a clone: checkpoints are not committed
+            state = {"curve": read_csv(run_dir / "curve.csv"), "episodes": read_csv(run_dir / "episodes.csv")}
         entry = {"name": name, "result": None, "state": state}
         if (run_dir / "result.json").exists():
             entry["result"] = json.loads((run_dir / "result.json").read_text())
@@ -44,6 +47,25 @@ def load_runs(folder: pathlib.Path) -> dict[str, list[dict]]:
             key=lambda item: (ALGO_ORDER + (item[0],)).index(item[0]) if item[0] in ALGO_ORDER else len(ALGO_ORDER),
         )
     )
+
+
+def _cell(value: str) -> int | float | str | None:
+    if value == "":
+        return None
+    for number in (int, float):
+        try:
+            return number(value)
+        except ValueError:
+            pass
+    return value
+
+
+def read_csv(path: pathlib.Path) -> list[dict]:
+    """Rows of a run's ``curve.csv`` / ``episodes.csv`` as the checkpoint state holds them (numbers as floats)."""
+    if not path.exists():
+        return []
+    with open(path, newline="") as file:
+        return [{key: _cell(value) for key, value in row.items()} for row in csv.DictReader(file)]
 
 
 def _curve(entry: dict) -> list[dict]:
