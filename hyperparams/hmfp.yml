@@ -5,7 +5,9 @@
 # that the replay buffer is refreshed often; TD3-style critic (twin Q, target smoothing) against
 # overestimation; 0.125 off-policy updates per env step.
 # Reached: 306.5 +/- 0.7 (deterministic, 50 episodes) after 1M steps, seed 0, 56 min of training
-# (benchmarks/results/walker_v1); the 3-seed benchmark is in benchmarks/results/BipedalWalker-v3.
+# (benchmarks/results/walker_v1). 3-seed benchmark at 1M (benchmarks/results/BipedalWalker-v3, code before the
+# session-2 gradient fix): 303.6, 188.5, 273.4 (100 episodes; IQM 255.2): the gait is found on every seed
+# (best evals 295-314) but held on one only. Candidate with decayed rates: benchmarks/configs/walker_lin.yml.
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
