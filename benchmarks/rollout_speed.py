@@ -18,6 +18,7 @@ and writes ``benchmarks/results/rollout_speed_<env>_<yml file stem>.json``.
 """
 
 import argparse
+import inspect
 import json
 import pathlib
 import time
@@ -30,24 +31,7 @@ from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, t
 from sb3_hmfp.walker import make_envs
 
 #: HMFP-only constructor arguments, dropped for SB3's PPO.
-OFF_POLICY_KEYS = {
-    "actor_learning_rate",
-    "critic_learning_rate",
-    "buffer_size",
-    "learning_starts",
-    "off_policy_batch_size",
-    "n_off_policy_updates",
-    "n_critics",
-    "policy_delay",
-    "target_policy_noise",
-    "target_noise_clip",
-    "tau",
-    "mu_bound",
-    "off_policy_actor_weight",
-    "off_policy_max_grad_norm",
-    "replay_buffer_class",
-    "replay_buffer_kwargs",
-}
+OFF_POLICY_KEYS = set(inspect.signature(HMFP.__init__).parameters) - set(inspect.signature(PPO.__init__).parameters)
 
 
 def make_model(variant: str, env_id: str, seed: int, hyperparams: str | pathlib.Path = DEFAULT_HYPERPARAMS):

@@ -169,10 +169,17 @@ class BatchNormExtractor(BaseFeaturesExtractor):
         return self.net(observations)
 
 
-def test_targets_copy_batch_norm_statistics():
+@pytest.mark.parametrize("reloaded", [False, True])
+def test_targets_copy_batch_norm_statistics(reloaded, tmp_path):
     model = filled_model(n_off_policy_updates=2, policy_kwargs=dict(features_extractor_class=BatchNormExtractor))
+    if reloaded:  # the statistics the targets copy must be the loaded model's own tensors
+        model.save(tmp_path / "model.zip")
+        model = HMFP.load(tmp_path / "model.zip", env=model.get_env(), custom_objects={"replay_buffer": None})
+        model.replay_buffer = filled_model(n_off_policy_updates=0).replay_buffer
+        model.set_logger(configure(None, []))
     model._current_progress_remaining = 1.0
-    model._train_on_policy()
+    if not reloaded:  # (a loaded model has no rollout; the off-policy forward passes move the statistics too)
+        model._train_on_policy()
     model.n_off_policy_updates = 2
     model._train_off_policy()
     pairs = [

@@ -243,6 +243,13 @@ class HMFP(PPO):
             n_envs=self.n_envs,
             **replay_buffer_kwargs,
         )
+        # Batch-norm running statistics (online, target) that every target update copies, found once as
+        # SB3's TD3 does (empty for networks without batch norm); ``load`` fills these tensors in place.
+        online_actor = self.policy._online_deterministic_actor()
+        self._batch_norm_stats = [
+            (get_parameters_by_name(online, ["running_"]), get_parameters_by_name(target, ["running_"]))
+            for online, target in ((self.policy.critic, self.policy.critic_target), (online_actor, self.policy.actor_target))
+        ]
 
     # ------------------------------------------------------------------ rollouts (paper steps 3-4)
 
@@ -343,10 +350,8 @@ class HMFP(PPO):
         online_actor = self.policy._online_deterministic_actor()
         polyak_update(self.policy.critic.parameters(), self.policy.critic_target.parameters(), self.tau)
         polyak_update(online_actor.parameters(), self.policy.actor_target.parameters(), self.tau)
-        for online, target in ((self.policy.critic, self.policy.critic_target), (online_actor, self.policy.actor_target)):
-            stats = get_parameters_by_name(online, ["running_"])
-            if stats:
-                polyak_update(stats, get_parameters_by_name(target, ["running_"]), 1.0)
+        for online_stats, target_stats in self._batch_norm_stats:
+            polyak_update(online_stats, target_stats, 1.0)
 
     def _update_critic(self, batch: Any) -> float:
         with th.no_grad():
@@ -415,7 +420,7 @@ class HMFP(PPO):
         return super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "critic_lr_schedule", "actor_lr_schedule"]
+        return [*super()._excluded_save_params(), "critic_lr_schedule", "actor_lr_schedule", "_batch_norm_stats"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts = ["policy", "policy.optimizer", "policy.critic.optimizer", "policy.actor_optimizer"]
