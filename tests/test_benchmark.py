@@ -70,6 +70,41 @@ def test_tiny_benchmark_writes_results_table_and_figures(tiny_benchmark):
     assert ppo["critic_loss_key"] == "train/value_loss" and hmfp["critic_loss_key"] == "train/critic_loss"
 
 
+def test_best_evaluated_model_is_kept_and_evaluated_on_fresh_episodes(tiny_benchmark):
+    for run in ["hmfp_seed0", "hmfp_seed1", "ppo_seed0", "ppo_seed1"]:
+        result = json.loads((tiny_benchmark / run / "result.json").read_text())
+        curve = np.genfromtxt(tiny_benchmark / run / "curve.csv", delimiter=",", names=True)
+        first_best = int(np.argmax(curve["mean_return"]))
+        assert result["best_eval_timesteps"] == int(curve["timesteps"][first_best])
+        assert result["best_eval_return"] == pytest.approx(curve["mean_return"][first_best])
+        assert len(result["best_returns"]) == 2 and result["best_mean_return"] == pytest.approx(np.mean(result["best_returns"]))
+        assert (tiny_benchmark / run / "best" / "model.zip").exists()
+    summary = json.loads((tiny_benchmark / "summary.json").read_text())
+    bests = [json.loads((tiny_benchmark / f"hmfp_seed{s}" / "result.json").read_text())["best_mean_return"] for s in [0, 1]]
+    assert summary["algos"]["hmfp"]["best_model_iqm"] == pytest.approx(np.mean(bests))
+    rows = {row["run"]: row for row in summary["runs"]}
+    episodes = np.genfromtxt(tiny_benchmark / "hmfp_seed0" / "episodes.csv", delimiter=",", names=True)
+    assert rows["hmfp_seed0"]["episodes"] == len(episodes)
+    assert rows["hmfp_seed0"]["max_episode_reward"] == pytest.approx(np.max(episodes["reward"]))
+    assert "| hmfp_seed0 |" in (tiny_benchmark / "report.md").read_text()
+
+
+def test_episode_budget_ends_runs_and_counts_as_finished(tmp_path):
+    from sb3_hmfp.benchmark.suite import make_specs, progress_lines
+
+    folder = tmp_path / "episodes"
+    # HMFP's Pendulum entry: 4 envs whose 200-step episodes end together, 256-step rollouts.
+    command = [*TINY[:3], "hmfp", "--seeds", "0", "--n-timesteps", "100000", "--max-episodes", "3",
+               "--eval-freq", "400", "--eval-episodes", "1", "--final-eval-episodes", "1", "--refresh", "1"]
+    benchmark_main([*command, "--output", str(folder)])
+    result = json.loads((folder / "hmfp_seed0" / "result.json").read_text())
+    assert result["episodes"] == 4 and result["timesteps"] == 800  # the step all four envs ended their first episode
+    stamp = os.path.getmtime(folder / "hmfp_seed0" / "result.json")
+    benchmark_main([*command, "--output", str(folder)])
+    assert os.path.getmtime(folder / "hmfp_seed0" / "result.json") == stamp
+    assert progress_lines(folder, make_specs("Pendulum-v1", ["hmfp"], [0], 100_000, 400, 1, 1, None, None, 3))[0].endswith("done")
+
+
 def test_report_gives_each_algorithms_best_evaluation_and_time_to_threshold(tiny_benchmark):
     summary = json.loads((tiny_benchmark / "summary.json").read_text())
     for algo in ["hmfp", "ppo"]:
@@ -163,6 +198,7 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
         (["--env", "Pendulum-v1", "--algos", "hmpf"], "unknown --algo 'hmpf' (did you mean 'hmfp'"),
         (["--env", "Pendulum-v9", "--algos", "hmfp"], "unknown --env 'Pendulum-v9'"),
         (["--env", "Hopper-v5", "--algos", "hmfp"], "hmfp.yml has no entry for 'Hopper-v5'"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "--max-episodes", "0"], "--max-episodes must be a positive"),
     ],
 )
 def test_bad_input(args, message, tmp_path, capsys):

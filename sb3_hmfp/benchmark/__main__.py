@@ -36,6 +36,9 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument("--algos", nargs="+", default=["hmfp", "ppo", "ddpg"], help="rl-zoo algorithm names")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--n-timesteps", type=int, required=True, help="training budget per run, in env steps")
+    parser.add_argument(
+        "--max-episodes", type=int, default=None, help="also stop each run after this many training episodes"
+    )
     parser.add_argument("--eval-freq", type=int, default=25_000, help="evaluate and checkpoint every N env steps")
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--final-eval-episodes", type=int, default=100)
@@ -73,6 +76,7 @@ def main(argv: list[str] | None = None) -> None:
             args.final_eval_episodes,
             args.threshold,
             args.hmfp_config,
+            args.max_episodes,
         )
         output = args.output or f"benchmarks/results/{args.env}"
         command = "python -m sb3_hmfp.benchmark " + " ".join(hide_password(arg) if "://" in arg else arg for arg in argv)

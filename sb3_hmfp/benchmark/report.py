@@ -107,6 +107,11 @@ def summarize(folder: pathlib.Path) -> dict:
             row["threshold_median_seconds"] = float(np.median(seconds)) if seconds else None
             train_seconds = [r["train_seconds"] for r in finished if r.get("train_seconds") is not None]
             row["train_minutes_max"] = max(train_seconds) / 60 if train_seconds else None
+        # The best-evaluated model of each run, re-evaluated on final_eval_episodes fresh episodes.
+        best_models = [r["best_mean_return"] for r in finished if r.get("best_mean_return") is not None]
+        if best_models:
+            row["best_model_iqm"], row["best_model_ci_low"], row["best_model_ci_high"] = iqm_interval(np.array(best_models))
+            row["best_model_runs"] = len(best_models)
         # Each run's best evaluation (10-episode mean), so that a run that never reaches the threshold shows how close.
         bests = [max(p["mean_return"] for p in _curve(e)) for e in entries if _curve(e)]
         if bests:
@@ -134,9 +139,10 @@ def markdown_table(summary: dict) -> str:
     lines = [
         f"| algorithm | runs finished | env steps | final return IQM [95% CI] | final mean ± std | "
         f"eval IQM at {summary['matched_timesteps']:,} steps | best eval IQM [95% CI] | "
+        f"best model's final return IQM [95% CI] (runs) | "
         f"steps to {_fmt(threshold, 0)} (median, reached) | training minutes to {_fmt(threshold, 0)} (median) | "
         f"longest run (training minutes) | env steps/s | peak memory (MiB) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for algo, row in summary["algos"].items():
         final = (
@@ -155,6 +161,12 @@ def markdown_table(summary: dict) -> str:
             if "best_eval_iqm" in row
             else "—"
         )
+        best_model = (
+            f"{_fmt(row.get('best_model_iqm'))} [{_fmt(row.get('best_model_ci_low'))}, "
+            f"{_fmt(row.get('best_model_ci_high'))}] ({row['best_model_runs']})"
+            if "best_model_iqm" in row
+            else "—"
+        )
         seconds = row.get("threshold_median_seconds")
         minutes = _fmt(None if seconds is None else seconds / 60)
         hit = (
@@ -164,7 +176,7 @@ def markdown_table(summary: dict) -> str:
         )
         lines.append(
             f"| {algo} | {row['finished']}/{row['runs']} | {_fmt(row.get('timesteps'), 0)} | {final} | {mean} | "
-            f"{matched} | {best} | {hit} | {minutes} | {_fmt(row.get('train_minutes_max'))} | "
+            f"{matched} | {best} | {best_model} | {hit} | {minutes} | {_fmt(row.get('train_minutes_max'))} | "
             f"{_fmt(row.get('steps_per_second'), 0)} | {_fmt(row.get('peak_memory_mb'), 0)} |"
         )
     ratios = summary.get("speed_ratios", {})
@@ -173,6 +185,65 @@ def markdown_table(summary: dict) -> str:
         lines.append(
             "Speed ratios (env steps/s, measured in this benchmark): "
             + ", ".join(f"{name} = {ratio:.2f}" for name, ratio in ratios.items())
+        )
+    return "\n".join(lines)
+
+
+def run_rows(folder: pathlib.Path) -> list[dict]:
+    """
+    One row per run: its budget, final and best-model returns, and the paper's per-run figures from its
+    training episodes (max episode reward, max 100-episode average, last critic loss, hull velocity).
+    """
+    rows = []
+    for algo, entries in load_runs(folder).items():
+        for entry in entries:
+            result, episodes = entry["result"] or {}, _episodes(entry)
+            row = {"run": entry["name"], "algo": algo, "finished": bool(result)}
+            row["timesteps"] = result.get("timesteps", max((p["timesteps"] for p in _curve(entry)), default=0))
+            row["episodes"] = len(episodes)
+            seconds = result.get("train_seconds", max((p["train_seconds"] for p in _curve(entry)), default=0.0))
+            row["train_minutes"] = seconds / 60
+            for key in ("final_mean_return", "final_std_return", "best_eval_timesteps", "best_eval_return"):
+                row[key] = result.get(key)
+            row["best_mean_return"], row["best_std_return"] = result.get("best_mean_return"), result.get("best_std_return")
+            if episodes:
+                row["max_episode_reward"] = max(e["reward"] for e in episodes)
+                row["max_avg100_reward"] = max(e["avg100_reward"] for e in episodes[99:]) if len(episodes) >= 100 else None
+                losses = [e for e in episodes if e["critic_loss"] is not None]
+                row["critic_loss"] = losses[-1]["critic_loss"] if losses else None
+                row["critic_loss_key"] = losses[-1]["critic_loss_key"] if losses else None
+                speeds = [e["mean_velocity"] for e in episodes[-100:] if e["mean_velocity"] is not None]
+                row["mean_velocity_last100"] = float(np.mean(speeds)) if speeds else None
+                peaks = [e["max_velocity"] for e in episodes if e["max_velocity"] is not None]
+                row["max_velocity"] = max(peaks) if peaks else None
+            rows.append(row)
+    return rows
+
+
+def runs_table(rows: list[dict]) -> str:
+    """The per-run table of the report (see ``run_rows``)."""
+
+    def pm(mean, std) -> str:
+        return "—" if mean is None else f"{mean:.1f} ± {std:.1f}"
+
+    lines = [
+        "| run | env steps | training episodes | training minutes | final return (mean ± std) | "
+        "best eval (steps: return) | best model's final return | max episode reward | max 100-episode average | "
+        "last critic loss | mean hull velocity, last 100 episodes (m/s) | max hull velocity (m/s) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in rows:
+        best_eval = (
+            "—" if row["best_eval_timesteps"] is None else f"{row['best_eval_timesteps']:,}: {row['best_eval_return']:.1f}"
+        )
+        loss = row.get("critic_loss")
+        loss_text = "—" if loss is None else f"{loss:.3g}" + (" (value loss)" if row["critic_loss_key"] == "train/value_loss" else "")
+        lines.append(
+            f"| {row['run']}{'' if row['finished'] else ' (unfinished)'} | {row['timesteps']:,} | {row['episodes']:,} | "
+            f"{row['train_minutes']:.1f} | {pm(row['final_mean_return'], row['final_std_return'])} | {best_eval} | "
+            f"{pm(row['best_mean_return'], row['best_std_return'])} | {_fmt(row.get('max_episode_reward'))} | "
+            f"{_fmt(row.get('max_avg100_reward'))} | {loss_text} | {_fmt(row.get('mean_velocity_last100'), 2)} | "
+            f"{_fmt(row.get('max_velocity'), 2)} |"
         )
     return "\n".join(lines)
 
@@ -260,6 +331,7 @@ def write_report(folder: str | pathlib.Path) -> str:
     meta = json.loads((folder / "meta.json").read_text())
     summary = summarize(folder)
     table = markdown_table(summary)
+    rows = run_rows(folder)
     images = figures(folder)
     last = meta["commands"][-1]
     machine = last["machine"]
@@ -282,14 +354,21 @@ def write_report(folder: str | pathlib.Path) -> str:
             "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
             "Training wall-clock excludes evaluation and checkpoint time; it is measured on a shared machine (up to "
             "n-jobs runs at once, plus any other benchmark started beside them), so compare speeds within one table. "
-            "Best eval: IQM over seeds of each run's best periodic evaluation.",
+            "Best eval: IQM over seeds of each run's best periodic evaluation. Best model: the model of that "
+            "evaluation (kept as rl-zoo's EvalCallback keeps best_model.zip), re-evaluated on as many fresh episodes "
+            "as the final evaluation.",
             "",
             table,
+            "",
+            "Per run (the last four columns are the paper's figures, from the training episodes; hull velocity is "
+            "obs[2] / 0.12, the hull's horizontal velocity in Box2D metres per second):",
+            "",
+            runs_table(rows),
             "",
             *[f"![{image.stem}]({image.name})" for image in images],
             "",
         ]
     )
     (folder / "report.md").write_text(text)
-    (folder / "summary.json").write_text(json.dumps(summary, indent=1))
+    (folder / "summary.json").write_text(json.dumps(dict(summary, runs=rows), indent=1))
     return text

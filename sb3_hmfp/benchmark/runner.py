@@ -4,11 +4,14 @@ One benchmark run (algorithm, env, seed) under the protocol of BENCHMARK.md, res
 The model, its envs and its hyperparameters come from rl-zoo's ``ExperimentManager`` (HMFP with
 ``hyperparams/hmfp.yml``, the others with the configs shipped in ``rl_zoo3``), exactly as
 ``python -m sb3_hmfp.train`` would build them. This module adds the protocol: a separate deterministic
-evaluation env every ``eval_freq`` steps, a checkpoint at every evaluation, and a final evaluation.
+evaluation env every ``eval_freq`` steps, a checkpoint at every evaluation, a copy of the model whose
+evaluation was the best so far (as rl-zoo's ``EvalCallback`` keeps ``best_model.zip``), and a final
+evaluation of both the last and the best model on fresh episodes.
 
 Layout of a run folder::
 
     <run>/checkpoint/model.zip, replay_buffer.pkl, <env>/vecnormalize.pkl, state.json   (latest checkpoint)
+    <run>/best/model.zip, <env>/vecnormalize.pkl                                        (best evaluation so far)
     <run>/progress.json                                                                 (for the progress display)
     <run>/result.json, episodes.csv, curve.csv                                          (once finished)
 """
@@ -49,6 +52,8 @@ class RunSpec:
     :param env_id: Gymnasium id
     :param seed: seed of the run (training envs, model; evaluation env: ``seed + 10_000``)
     :param n_timesteps: training budget in env steps
+    :param max_episodes: training budget in training episodes (the paper counts episodes), summed over the
+        training envs; the run ends at whichever budget comes first (None: steps only)
     :param eval_freq: evaluate (and checkpoint) every this many env steps
     :param eval_episodes: episodes of each periodic evaluation
     :param final_eval_episodes: episodes of the final evaluation
@@ -65,6 +70,7 @@ class RunSpec:
     final_eval_episodes: int = 100
     threshold: float | None = None
     config: str | None = None
+    max_episodes: int | None = None
 
     @property
     def name(self) -> str:
@@ -98,6 +104,13 @@ def latest_checkpoint(run_dir: pathlib.Path) -> pathlib.Path | None:
         if (run_dir / name / "state.json").exists():
             return run_dir / name
     return None
+
+
+def is_finished(result: dict, spec: RunSpec) -> bool:
+    """Whether a run's result already covers ``spec``'s budget (steps, or episodes when it has one)."""
+    if result["timesteps"] >= spec.n_timesteps:
+        return True
+    return spec.max_episodes is not None and result.get("episodes", 0) >= spec.max_episodes
 
 
 def read_state(run_dir: pathlib.Path) -> dict | None:
@@ -151,7 +164,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     result_path = run_dir / "result.json"
     if result_path.exists():
         result = json.loads(result_path.read_text())
-        if result["timesteps"] >= spec.n_timesteps:
+        if is_finished(result, spec):
             return result
 
     checkpoint = latest_checkpoint(run_dir)
@@ -163,31 +176,65 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     metrics = EpisodeMetricsCallback(velocity=VELOCITY.get(spec.env_id))
     metrics.episodes = state["episodes"]
 
-    def evaluate(n_episodes: int) -> tuple[float, float, list[float]]:
-        sync_envs_normalization(model.get_env(), eval_env)
+    def evaluate(n_episodes: int, agent=None, env=None) -> tuple[float, float, list[float]]:
+        if agent is None:
+            agent, env = model, eval_env
+            sync_envs_normalization(model.get_env(), eval_env)
         returns, _ = evaluate_policy(
-            model, eval_env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True
+            agent, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True
         )
         return float(np.mean(returns)), float(np.std(returns)), [float(r) for r in returns]
 
-    def save_checkpoint() -> None:
-        tmp = run_dir / "checkpoint.tmp"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir()
-        model.save(tmp / "model.zip")
-        if hasattr(model, "save_replay_buffer"):
-            model.save_replay_buffer(tmp / "replay_buffer.pkl")
+    def save_model(folder: pathlib.Path, replay_buffer: bool) -> None:
+        model.save(folder / "model.zip")
+        if replay_buffer and hasattr(model, "save_replay_buffer"):
+            model.save_replay_buffer(folder / "replay_buffer.pkl")
         vec_normalize = model.get_vec_normalize_env()
         if vec_normalize is not None:
-            (tmp / spec.env_id).mkdir()
-            vec_normalize.save(str(tmp / spec.env_id / "vecnormalize.pkl"))
-        _write_json(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
-        current, old = run_dir / "checkpoint", run_dir / "checkpoint.old"
+            (folder / spec.env_id).mkdir()
+            vec_normalize.save(str(folder / spec.env_id / "vecnormalize.pkl"))
+
+    def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
+        old = current.with_name(current.name + ".old")
         shutil.rmtree(old, ignore_errors=True)
         if current.exists():
             current.rename(old)
         tmp.rename(current)
         shutil.rmtree(old, ignore_errors=True)
+
+    def save_best() -> None:
+        tmp = run_dir / "best.tmp"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        save_model(tmp, replay_buffer=False)
+        replace_folder(tmp, run_dir / "best")
+
+    def evaluate_best(n_episodes: int) -> tuple[float, float, list[float]] | None:
+        """The best-evaluated model, loaded from its folder with its own normalisation, on fresh episodes."""
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        folder = run_dir / "best"
+        if not (folder / "model.zip").exists():
+            return None
+        agent = type(model).load(folder / "model.zip", device="cpu")
+        env = experiment.create_envs(1, eval_env=True, no_log=True)
+        statistics = folder / spec.env_id / "vecnormalize.pkl"
+        if statistics.exists():
+            env = VecNormalize.load(str(statistics), env.venv if isinstance(env, VecNormalize) else env)
+            env.training, env.norm_reward = False, False
+        env.seed(spec.seed + 20_000)
+        try:
+            return evaluate(n_episodes, agent, env)
+        finally:
+            env.close()
+
+    def save_checkpoint() -> None:
+        tmp = run_dir / "checkpoint.tmp"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir()
+        save_model(tmp, replay_buffer=True)
+        _write_json(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
+        replace_folder(tmp, run_dir / "checkpoint")
 
     clock = {"start": time.time(), "steps_at_start": int(model.num_timesteps)}
     parent = os.getppid()
@@ -203,6 +250,8 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
                 "status": status,
                 "timesteps": int(model.num_timesteps),
                 "n_timesteps": spec.n_timesteps,
+                "episodes": len(state["episodes"]),
+                "max_episodes": spec.max_episodes,
                 "last_eval": None if last is None else last["mean_return"],
                 "steps_per_second": trained / seconds if seconds > 0 and trained > 0 else None,
             },
@@ -224,6 +273,10 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
             if self.num_timesteps >= self.next_eval:
                 state["train_seconds"] += time.time() - self.segment_start
                 mean, std, _ = evaluate(spec.eval_episodes)
+                best = state.get("best")
+                if best is None or mean > best["mean_return"]:
+                    save_best()  # before the checkpoint that records it: a kill in between keeps a best model at least this good
+                    state["best"] = {"timesteps": int(self.num_timesteps), "mean_return": mean}
                 state["curve"].append(
                     {
                         "timesteps": int(self.num_timesteps),
@@ -236,7 +289,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
                 progress("running")
                 self.next_eval += spec.eval_freq
                 self.segment_start = time.time()
-            return True
+            return spec.max_episodes is None or len(state["episodes"]) < spec.max_episodes
 
         def _on_training_end(self) -> None:
             state["train_seconds"] += time.time() - self.segment_start
@@ -244,7 +297,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     progress("running")
     protocol = ProtocolCallback()
     remaining = spec.n_timesteps - model.num_timesteps
-    if remaining > 0:
+    if remaining > 0 and (spec.max_episodes is None or len(state["episodes"]) < spec.max_episodes):
         model.learn(
             remaining,
             callback=CallbackList([metrics, protocol, *experiment.callbacks]),
@@ -253,6 +306,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         )
     save_checkpoint()
     mean, std, returns = evaluate(spec.final_eval_episodes)
+    best_final = evaluate_best(spec.final_eval_episodes)
     reached = [point for point in state["curve"] if spec.threshold is not None and point["mean_return"] >= spec.threshold]
     result = {
         "spec": dataclasses.asdict(spec),
@@ -262,6 +316,13 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         "final_mean_return": mean,
         "final_std_return": std,
         "final_returns": returns,
+        "episodes": len(state["episodes"]),
+        # The model of the best periodic evaluation (selected on eval_episodes), re-evaluated on fresh episodes.
+        "best_eval_timesteps": state["best"]["timesteps"] if state.get("best") else None,
+        "best_eval_return": state["best"]["mean_return"] if state.get("best") else None,
+        "best_mean_return": best_final[0] if best_final else None,
+        "best_std_return": best_final[1] if best_final else None,
+        "best_returns": best_final[2] if best_final else None,
         "threshold": spec.threshold,
         "threshold_timesteps": reached[0]["timesteps"] if reached else None,
         "threshold_seconds": reached[0]["train_seconds"] if reached else None,

@@ -15,11 +15,11 @@ import sys
 import time
 from importlib import metadata
 
-from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, run
+from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, is_finished, run
 from sb3_hmfp.zoo.cli import UsageError, check_algo, check_config_entry, check_env, config_path
 
 #: What must be the same for two commands to share a results folder (budget, algos and seeds may grow).
-PROTOCOL_KEYS = ("env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold", "config")
+PROTOCOL_KEYS = ("env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold", "config", "max_episodes")
 
 PACKAGES = ("sb3-hmfp", "stable-baselines3", "rl-zoo3", "torch", "gymnasium", "numpy", "optuna", "rliable", "box2d")
 
@@ -72,9 +72,15 @@ def make_specs(
     final_eval_episodes: int,
     threshold: float | None,
     hmfp_config: str | None = None,
+    max_episodes: int | None = None,
 ) -> list[RunSpec]:
-    """Check the request and return its runs (same seeds for every algorithm; ``hmfp_config``: HMFP's yml file)."""
+    """
+    Check the request and return its runs (same seeds for every algorithm; ``hmfp_config``: HMFP's yml file;
+    ``max_episodes``: an episode budget besides the step budget, see ``RunSpec``).
+    """
     check_env(env_id, [])
+    if max_episodes is not None and max_episodes < 1:
+        raise UsageError(f"--max-episodes must be a positive number of training episodes, got {max_episodes}")
     for algo in algos:
         check_algo(algo)
         path = config_path(algo, hmfp_config if algo == "hmfp" else None)
@@ -83,7 +89,9 @@ def make_specs(
     if threshold is None:
         threshold = THRESHOLDS.get(env_id)
     return [
-        RunSpec(algo, env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, threshold, hmfp_config)
+        RunSpec(
+            algo, env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, threshold, hmfp_config, max_episodes
+        )
         for algo in algos
         for seed in seeds
     ]
@@ -148,7 +156,7 @@ def progress_lines(folder: pathlib.Path, specs: list[RunSpec]) -> list[str]:
         speed = progress.get("steps_per_second")
         eta = max(spec.n_timesteps - progress["timesteps"], 0) / speed if speed else None
         last = progress.get("last_eval")
-        done = progress["status"] == "finished" and progress["timesteps"] >= spec.n_timesteps
+        done = progress["status"] == "finished" and is_finished(progress, spec)
         # A run finished at a smaller budget waits for a worker to extend it: its old speed says nothing yet.
         state = "done" if done else ("waiting" if progress["status"] == "finished" else "ETA " + _format_eta(eta))
         lines.append(
