@@ -360,7 +360,7 @@ def write_report(folder: str | pathlib.Path) -> str:
             "",
             table,
             "",
-            "Per run (the last four columns are the paper's figures, from the training episodes; hull velocity is "
+            "Per run (the last five columns are the paper's figures, from the training episodes; hull velocity is "
             "obs[2] / 0.12, the hull's horizontal velocity in Box2D metres per second):",
             "",
             runs_table(rows),
