@@ -78,7 +78,11 @@ def test_best_evaluated_model_is_kept_and_evaluated_on_fresh_episodes(tiny_bench
         assert result["best_eval_timesteps"] == int(curve["timesteps"][first_best])
         assert result["best_eval_return"] == pytest.approx(curve["mean_return"][first_best])
         assert len(result["best_returns"]) == 2 and result["best_mean_return"] == pytest.approx(np.mean(result["best_returns"]))
-        assert (tiny_benchmark / run / "best" / "model.zip").exists()
+        # best/ holds the model as it was at that evaluation, not the latest one.
+        saved = HMFP.load(tiny_benchmark / run / "best" / "model.zip") if run.startswith("hmfp") else None
+        if saved is not None:
+            assert saved.num_timesteps == result["best_eval_timesteps"]
+        assert json.loads((tiny_benchmark / run / "best" / "best.json").read_text())["timesteps"] == result["best_eval_timesteps"]
     summary = json.loads((tiny_benchmark / "summary.json").read_text())
     bests = [json.loads((tiny_benchmark / f"hmfp_seed{s}" / "result.json").read_text())["best_mean_return"] for s in [0, 1]]
     assert summary["algos"]["hmfp"]["best_model_iqm"] == pytest.approx(np.mean(bests))
@@ -89,20 +93,64 @@ def test_best_evaluated_model_is_kept_and_evaluated_on_fresh_episodes(tiny_bench
     assert "| hmfp_seed0 |" in (tiny_benchmark / "report.md").read_text()
 
 
+def test_best_model_survives_a_kill_between_checkpoint_and_copy(tmp_path):
+    import shutil
+
+    folder = tmp_path / "kill"
+    command = [*TINY[:3], "hmfp", "--seeds", "0", "--n-timesteps", "1024", "--eval-freq", "1024",
+               "--eval-episodes", "1", "--final-eval-episodes", "1", "--refresh", "1", "--output", str(folder)]
+    benchmark_main(command)
+    run = folder / "hmfp_seed0"
+    first = json.loads((run / "result.json").read_text())
+    # A kill after the checkpoint that recorded the best evaluation, before best/ was copied from it, and a kill
+    # in the middle of the checkpoint's swap (only checkpoint.old is left).
+    shutil.rmtree(run / "best")
+    (run / "checkpoint").rename(run / "checkpoint.old")
+    (run / "result.json").unlink()
+    benchmark_main(command)
+    again = json.loads((run / "result.json").read_text())
+    assert again["timesteps"] == first["timesteps"] == 1024  # resumed from the checkpoint, not trained again
+    assert again["best_eval_timesteps"] == 1024 and again["best_mean_return"] is not None
+    assert HMFP.load(run / "best" / "model.zip").num_timesteps == 1024
+    assert (run / "checkpoint").exists() and not (run / "checkpoint.old").exists()
+
+
+def test_best_model_is_evaluated_with_its_own_normalisation(tmp_path):
+    import gymnasium as gym
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    # The walker entry normalises observations; 8 envs x 256 steps is one rollout, before learning_starts.
+    folder = tmp_path / "walker"
+    benchmark_main(["--env", "BipedalWalker-v3", "--algos", "hmfp", "--seeds", "0", "--n-timesteps", "2048",
+                    "--eval-freq", "2048", "--eval-episodes", "1", "--final-eval-episodes", "1", "--output", str(folder)])
+    run = folder / "hmfp_seed0"
+    result = json.loads((run / "result.json").read_text())
+    agent = HMFP.load(run / "best" / "model.zip")
+    raw = DummyVecEnv([lambda: Monitor(gym.make("BipedalWalker-v3"))])
+    normalised = VecNormalize.load(str(run / "best" / "BipedalWalker-v3" / "vecnormalize.pkl"), raw)
+    normalised.training, normalised.norm_reward = False, False
+    normalised.seed(20_000)
+    returns, _ = evaluate_policy(agent, normalised, n_eval_episodes=1, deterministic=True, return_episode_rewards=True)
+    assert result["best_returns"] == pytest.approx(returns)
+
+
 def test_episode_budget_ends_runs_and_counts_as_finished(tmp_path):
     from sb3_hmfp.benchmark.suite import make_specs, progress_lines
 
     folder = tmp_path / "episodes"
     # HMFP's Pendulum entry: 4 envs whose 200-step episodes end together, 256-step rollouts.
     command = [*TINY[:3], "hmfp", "--seeds", "0", "--n-timesteps", "100000", "--max-episodes", "3",
-               "--eval-freq", "400", "--eval-episodes", "1", "--final-eval-episodes", "1", "--refresh", "1"]
+               "--eval-freq", "512", "--eval-episodes", "1", "--final-eval-episodes", "1", "--refresh", "1"]
     benchmark_main([*command, "--output", str(folder)])
     result = json.loads((folder / "hmfp_seed0" / "result.json").read_text())
-    assert result["episodes"] == 4 and result["timesteps"] == 800  # the step all four envs ended their first episode
+    # The step all four envs ended their first episode, between two evaluations (at 512 and 1024).
+    assert result["episodes"] == 4 and result["timesteps"] == 800
     stamp = os.path.getmtime(folder / "hmfp_seed0" / "result.json")
     benchmark_main([*command, "--output", str(folder)])
     assert os.path.getmtime(folder / "hmfp_seed0" / "result.json") == stamp
-    assert progress_lines(folder, make_specs("Pendulum-v1", ["hmfp"], [0], 100_000, 400, 1, 1, None, None, 3))[0].endswith("done")
+    assert progress_lines(folder, make_specs("Pendulum-v1", ["hmfp"], [0], 100_000, 512, 1, 1, None, None, 3))[0].endswith("done")
 
 
 def test_report_gives_each_algorithms_best_evaluation_and_time_to_threshold(tiny_benchmark):

@@ -6,7 +6,8 @@ Run a side-by-side benchmark, or rebuild its report from saved results.
     python -m sb3_hmfp.benchmark report benchmarks/results/pendulum
 
 The same run command started again resumes unfinished runs from their last checkpoint and skips
-finished ones; a larger ``--n-timesteps`` extends finished runs.
+finished ones; a larger ``--n-timesteps`` extends finished runs (not those that ended on their
+``--max-episodes``, which is part of the protocol of a folder, as ``--eval-freq`` is).
 
 On several machines, every worker runs the same command with ``--storage URL --study-name NAME``
 (an Optuna journal file or database shared by all): each run goes to one worker. Then

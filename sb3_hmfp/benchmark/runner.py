@@ -106,6 +106,54 @@ def latest_checkpoint(run_dir: pathlib.Path) -> pathlib.Path | None:
     return None
 
 
+def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
+    """Swap ``tmp`` in as ``current``; a kill midway leaves ``current.old``, which ``restore_folders`` puts back."""
+    old = current.with_name(current.name + ".old")
+    if current.exists():
+        shutil.rmtree(old, ignore_errors=True)
+        current.rename(old)
+    tmp.rename(current)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def restore_folders(run_dir: pathlib.Path) -> None:
+    """Undo a swap that a kill interrupted (the complete previous folder is in ``.old``)."""
+    for name in ("checkpoint", "best"):
+        current, old = run_dir / name, run_dir / (name + ".old")
+        if not current.exists() and old.exists():
+            old.rename(current)
+
+
+def read_best(run_dir: pathlib.Path) -> dict | None:
+    """What ``best/`` holds: the timesteps and evaluation return of its model (None: nothing)."""
+    path = run_dir / "best" / "best.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def sync_best(run_dir: pathlib.Path, state: dict) -> None:
+    """
+    Make ``best/`` hold the model that ``state["best"]`` names, copied (without the replay buffer) from the
+    checkpoint, which holds it when it was saved at that evaluation. Called after every checkpoint and on
+    resume, so that a kill between the checkpoint and the copy is mended. A checkpoint from before the best
+    model was kept has no ``"best"``: its own model (the last evaluation) becomes the best so far.
+    """
+    checkpoint = run_dir / "checkpoint"
+    if not (checkpoint / "state.json").exists():
+        return
+    checkpoint_state = json.loads((checkpoint / "state.json").read_text())
+    if state.get("best") is None and state["curve"]:
+        last = state["curve"][-1]
+        state["best"] = {"timesteps": int(last["timesteps"]), "mean_return": last["mean_return"]}
+    best = state.get("best")
+    if best is None or read_best(run_dir) == best or best["timesteps"] != checkpoint_state["timesteps"]:
+        return
+    tmp = run_dir / "best.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(checkpoint, tmp, ignore=shutil.ignore_patterns("replay_buffer.pkl", "state.json"))
+    _write_json(tmp / "best.json", best)
+    replace_folder(tmp, run_dir / "best")
+
+
 def is_finished(result: dict, spec: RunSpec) -> bool:
     """Whether a run's result already covers ``spec``'s budget (steps, or episodes when it has one)."""
     if result["timesteps"] >= spec.n_timesteps:
@@ -167,8 +215,11 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         if is_finished(result, spec):
             return result
 
+    restore_folders(run_dir)
     checkpoint = latest_checkpoint(run_dir)
     state = read_state(run_dir) or {"train_seconds": 0.0, "curve": [], "episodes": []}
+    if checkpoint is not None:
+        sync_best(run_dir, state)
     experiment = _experiment(spec, run_dir, checkpoint)
     model, _ = experiment.setup_experiment()
     eval_env = experiment.create_envs(1, eval_env=True)
@@ -185,36 +236,21 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         )
         return float(np.mean(returns)), float(np.std(returns)), [float(r) for r in returns]
 
-    def save_model(folder: pathlib.Path, replay_buffer: bool) -> None:
+    def save_model(folder: pathlib.Path) -> None:
         model.save(folder / "model.zip")
-        if replay_buffer and hasattr(model, "save_replay_buffer"):
+        if hasattr(model, "save_replay_buffer"):
             model.save_replay_buffer(folder / "replay_buffer.pkl")
         vec_normalize = model.get_vec_normalize_env()
         if vec_normalize is not None:
             (folder / spec.env_id).mkdir()
             vec_normalize.save(str(folder / spec.env_id / "vecnormalize.pkl"))
 
-    def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
-        old = current.with_name(current.name + ".old")
-        shutil.rmtree(old, ignore_errors=True)
-        if current.exists():
-            current.rename(old)
-        tmp.rename(current)
-        shutil.rmtree(old, ignore_errors=True)
-
-    def save_best() -> None:
-        tmp = run_dir / "best.tmp"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir()
-        save_model(tmp, replay_buffer=False)
-        replace_folder(tmp, run_dir / "best")
-
     def evaluate_best(n_episodes: int) -> tuple[float, float, list[float]] | None:
         """The best-evaluated model, loaded from its folder with its own normalisation, on fresh episodes."""
         from stable_baselines3.common.vec_env import VecNormalize
 
         folder = run_dir / "best"
-        if not (folder / "model.zip").exists():
+        if state.get("best") is None or read_best(run_dir) != state["best"]:
             return None
         agent = type(model).load(folder / "model.zip", device="cpu")
         env = experiment.create_envs(1, eval_env=True, no_log=True)
@@ -232,9 +268,10 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         tmp = run_dir / "checkpoint.tmp"
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir()
-        save_model(tmp, replay_buffer=True)
+        save_model(tmp)
         _write_json(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
         replace_folder(tmp, run_dir / "checkpoint")
+        sync_best(run_dir, state)
 
     clock = {"start": time.time(), "steps_at_start": int(model.num_timesteps)}
     parent = os.getppid()
@@ -275,7 +312,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
                 mean, std, _ = evaluate(spec.eval_episodes)
                 best = state.get("best")
                 if best is None or mean > best["mean_return"]:
-                    save_best()  # before the checkpoint that records it: a kill in between keeps a best model at least this good
+                    # Recorded in the checkpoint saved below, and copied from it into best/ (sync_best).
                     state["best"] = {"timesteps": int(self.num_timesteps), "mean_return": mean}
                 state["curve"].append(
                     {
