@@ -301,6 +301,18 @@ def test_storage_without_study_name_is_refused(tmp_path):
         benchmark_main([*TINY, "--storage", str(tmp_path / "x.log"), "--output", str(tmp_path / "b")])
 
 
+def test_worker_with_another_protocol_than_the_study_is_refused(tmp_path):
+    from sb3_hmfp.benchmark.distributed import open_study
+    from sb3_hmfp.benchmark.suite import make_specs
+
+    storage = str(tmp_path / "study.log")
+    open_study(storage, "bench", make_specs("Pendulum-v1", ["hmfp", "ppo"], [0, 1], 2048, 1024, 1, 2, None))
+    with pytest.raises(SystemExit, match=r"different command \(max_episodes: None there, 5 here"):
+        benchmark_main([*TINY, "--max-episodes", "5", "--storage", storage, "--study-name", "bench",
+                        "--output", str(tmp_path / "b")])
+    assert not (tmp_path / "b" / "hmfp_seed0").exists()
+
+
 @pytest.mark.slow
 def test_runs_stop_when_the_benchmark_process_is_killed(tmp_path):
     folder = tmp_path / "bench"

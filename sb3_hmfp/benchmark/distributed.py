@@ -16,6 +16,7 @@ import time
 
 from sb3_hmfp.benchmark.runner import RunSpec, read_state, run
 from sb3_hmfp.benchmark.suite import check_folder, spec_from_dict
+from sb3_hmfp.zoo.cli import UsageError
 
 #: Seconds between a running trial's heartbeats, and after which a silent one counts as failed.
 HEARTBEAT_SECONDS, GRACE_SECONDS = 60, 180
@@ -59,6 +60,27 @@ def open_study(storage: str, study_name: str, specs: list[RunSpec] | None = None
     return study
 
 
+def check_same_benchmark(study, specs: list[RunSpec], study_name: str) -> None:
+    """
+    :raises UsageError: when the study was created by a command with other runs or another protocol (every
+        worker must pass the same arguments, or the gathered report would mix protocols)
+    """
+    theirs = study.user_attrs.get("specs")
+    ours = [dataclasses.asdict(spec) for spec in specs]
+    if theirs is None or theirs == ours:
+        return
+    differences = [
+        f"{key}: {theirs[0].get(key)!r} there, {value!r} here" for key, value in ours[0].items() if theirs[0].get(key) != value
+    ]
+    names = {RunSpec(**{k: v for k, v in data.items() if k in ours[0]}).name for data in theirs}
+    if names != {spec.name for spec in specs}:
+        differences.append(f"runs: {sorted(names)} there, {sorted(spec.name for spec in specs)} here")
+    raise UsageError(
+        f"study {study_name!r} holds a benchmark made by a different command ({'; '.join(differences)}); "
+        "run every worker with the same arguments, or use another --study-name"
+    )
+
+
 def run_worker(folder: str | pathlib.Path, specs: list[RunSpec], storage: str, study_name: str, command: str = "") -> int:
     """
     Take runs from the shared study until none is waiting; return how many this worker ran.
@@ -74,6 +96,7 @@ def run_worker(folder: str | pathlib.Path, specs: list[RunSpec], storage: str, s
     check_folder(folder, specs, command)
     by_name = {spec.name: spec for spec in specs}
     study = open_study(storage, study_name, specs)
+    check_same_benchmark(study, specs, study_name)
     ran = 0
     while study.get_trials(deepcopy=False, states=[TrialState.WAITING]):
         trial = study.ask()
