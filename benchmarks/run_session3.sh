@@ -3,7 +3,8 @@
 #  1. the walker config of hyperparams/hmfp.yml with the session-2 fixes, 3 seeds at 1M steps (issue on the
 #     walker target), seeds 0 and 1 side by side, then seed 2;
 #  2. the paper-faithful replication (issue on the paper's tables), hyperparams/hmfp_paper.yml, the paper's
-#     2000 training episodes (capped at 3.2M steps), seeds 0 and 1 beside walker seed 2, then seed 2.
+#     2000 training episodes (capped at 3.2M steps), seeds 0 and 1 beside walker seed 2, then seed 2;
+#  3. the same on BipedalWalkerHardcore-v3, seed 0, once paper seed 1 is done (started by hand, as below).
 # Run from the repository root; each command resumes its runs if started again.
 set -uo pipefail
 walker() {
@@ -11,12 +12,14 @@ walker() {
         --eval-freq 40000 --n-jobs "$#" --output benchmarks/results/BipedalWalker-v3-fixed --refresh 300
 }
 paper() {
-    python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp --seeds "$@" --n-timesteps 3200000 \
+    local env=$1
+    shift
+    python -m sb3_hmfp.benchmark --env "$env" --algos hmfp --seeds "$@" --n-timesteps 3200000 \
         --max-episodes 2000 --eval-freq 100000 --n-jobs 1 --hmfp-config hyperparams/hmfp_paper.yml \
-        --output benchmarks/results/paper-BipedalWalker-v3 --refresh 300
+        --output "benchmarks/results/paper-$env" --refresh 300
 }
 walker 0 1
-paper 0 1 &
+(paper BipedalWalker-v3 0 1 && paper BipedalWalkerHardcore-v3 0) &
 walker 2
-paper 2
+paper BipedalWalker-v3 2
 wait
