@@ -2,6 +2,7 @@
 
 import json
 import os
+import pathlib
 import signal
 import subprocess
 import sys
@@ -91,6 +92,18 @@ def test_best_evaluated_model_is_kept_and_evaluated_on_fresh_episodes(tiny_bench
     assert rows["hmfp_seed0"]["episodes"] == len(episodes)
     assert rows["hmfp_seed0"]["max_episode_reward"] == pytest.approx(np.max(episodes["reward"]))
     assert "| hmfp_seed0 |" in (tiny_benchmark / "report.md").read_text()
+
+
+def test_replication_table_sets_each_runs_figures_beside_the_papers(tiny_benchmark):
+    script = pathlib.Path(__file__).resolve().parent.parent / "benchmarks" / "replication_table.py"
+    out = subprocess.run(
+        [sys.executable, str(script), "--paper-table", "1", "--replicated", str(tiny_benchmark)],
+        capture_output=True, text=True, check=True,
+    ).stdout
+    rewards = [np.max(np.genfromtxt(tiny_benchmark / f"hmfp_seed{s}" / "episodes.csv", delimiter=",", names=True)["reward"])
+               for s in [0, 1]]
+    assert f"| max episode reward | +248.0 | {rewards[0]:+.1f} / {rewards[1]:+.1f} |" in out
+    assert "| critic loss (last logged) | 0.00061 |" in out and "(seed0 / seed1)" in out
 
 
 def test_best_model_survives_a_kill_between_checkpoint_and_copy(tmp_path):
