@@ -3,8 +3,10 @@
 #  1. the walker config of hyperparams/hmfp.yml with the session-2 fixes, 3 seeds at 1M steps (issue on the
 #     walker target), seeds 0 and 1 side by side, then seed 2;
 #  2. the paper-faithful replication (issue on the paper's tables), hyperparams/hmfp_paper.yml, the paper's
-#     2000 training episodes (capped at 3.2M steps), seeds 0 and 1 beside walker seed 2, then seed 2;
-#  3. the same on BipedalWalkerHardcore-v3, seed 0, once paper seed 1 is done (started by hand, as below).
+#     2000 training episodes (capped at 3.2M steps): seed 0 beside walker seed 2, then seed 2;
+#  3. the same on BipedalWalkerHardcore-v3, seed 0, after paper seed 0.
+# (As run in session 3, paper seeds were "0 1" and seed 1 was stopped before it began, by hand, for the
+# Hardcore run: 2000 walker episodes took ~1.4M steps, so three seeds and Hardcore did not fit.)
 # Run from the repository root; each command resumes its runs if started again.
 set -uo pipefail
 walker() {
@@ -19,7 +21,7 @@ paper() {
         --output "benchmarks/results/paper-$env" --refresh 300
 }
 walker 0 1
-(paper BipedalWalker-v3 0 1 && paper BipedalWalkerHardcore-v3 0) &
+(paper BipedalWalker-v3 0 && paper BipedalWalkerHardcore-v3 0) &
 walker 2
 paper BipedalWalker-v3 2
 wait
