@@ -8,6 +8,8 @@
 # (benchmarks/results/walker_v1). 3-seed benchmark at 1M (benchmarks/results/BipedalWalker-v3, code before the
 # session-2 gradient fix): 303.6, 188.5, 273.4 (100 episodes; IQM 255.2): the gait is found on every seed
 # (best evals 295-314) but held on one only. Candidate with decayed rates: benchmarks/configs/walker_lin.yml.
+# With the session-2 fixes, 3 seeds at 1M (benchmarks/results/BipedalWalker-v3-fixed): 260.1, 312.1, 287.0 (IQM 286.4),
+# no collapse (every seed's best eval is its last), 52-54 training minutes a run with two runs on the 2 cores.
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
