@@ -6,7 +6,8 @@
 #     2000 training episodes (capped at 3.2M steps): seed 0 beside walker seed 2, then seed 2;
 #  3. the same on BipedalWalkerHardcore-v3, seed 0, after paper seed 0.
 # (As run in session 3, paper seeds were "0 1" and seed 1 was stopped before it began, by hand, for the
-# Hardcore run: 2000 walker episodes took ~1.4M steps, so three seeds and Hardcore did not fit.)
+# Hardcore run: seed 0's 2000 walker episodes took 1.33M steps, so three seeds and Hardcore did not look
+# like fitting; seed 2's took only 0.30M.)
 # Run from the repository root; each command resumes its runs if started again.
 set -uo pipefail
 walker() {
