@@ -203,9 +203,9 @@ def run_rows(folder: pathlib.Path) -> list[dict]:
             row["episodes"] = len(episodes)
             seconds = result.get("train_seconds", max((p["train_seconds"] for p in _curve(entry)), default=0.0))
             row["train_minutes"] = seconds / 60
-            for key in ("final_mean_return", "final_std_return", "best_eval_timesteps", "best_eval_return"):
+            for key in ("final_mean_return", "final_std_return", "best_eval_timesteps", "best_eval_return",
+                        "best_mean_return", "best_std_return"):
                 row[key] = result.get(key)
-            row["best_mean_return"], row["best_std_return"] = result.get("best_mean_return"), result.get("best_std_return")
             if episodes:
                 row["max_episode_reward"] = max(e["reward"] for e in episodes)
                 row["max_avg100_reward"] = max(e["avg100_reward"] for e in episodes[99:]) if len(episodes) >= 100 else None

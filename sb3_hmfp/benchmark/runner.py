@@ -11,7 +11,7 @@ evaluation of both the last and the best model on fresh episodes.
 Layout of a run folder::
 
     <run>/checkpoint/model.zip, replay_buffer.pkl, <env>/vecnormalize.pkl, state.json   (latest checkpoint)
-    <run>/best/model.zip, <env>/vecnormalize.pkl                                        (best evaluation so far)
+    <run>/best/model.zip, <env>/vecnormalize.pkl, best.json                             (best evaluation so far)
     <run>/progress.json                                                                 (for the progress display)
     <run>/result.json, episodes.csv, curve.csv                                          (once finished)
 """
@@ -130,26 +130,24 @@ def read_best(run_dir: pathlib.Path) -> dict | None:
     return json.loads(path.read_text()) if path.exists() else None
 
 
-def sync_best(run_dir: pathlib.Path, state: dict) -> None:
+def sync_best(run_dir: pathlib.Path, state: dict, checkpoint_timesteps: int) -> None:
     """
     Make ``best/`` hold the model that ``state["best"]`` names, copied (without the replay buffer) from the
     checkpoint, which holds it when it was saved at that evaluation. Called after every checkpoint and on
     resume, so that a kill between the checkpoint and the copy is mended. A checkpoint from before the best
     model was kept has no ``"best"``: its own model (the last evaluation) becomes the best so far.
+
+    :param checkpoint_timesteps: the timesteps of the model in ``run_dir / "checkpoint"``
     """
-    checkpoint = run_dir / "checkpoint"
-    if not (checkpoint / "state.json").exists():
-        return
-    checkpoint_state = json.loads((checkpoint / "state.json").read_text())
     if state.get("best") is None and state["curve"]:
         last = state["curve"][-1]
         state["best"] = {"timesteps": int(last["timesteps"]), "mean_return": last["mean_return"]}
     best = state.get("best")
-    if best is None or read_best(run_dir) == best or best["timesteps"] != checkpoint_state["timesteps"]:
+    if best is None or read_best(run_dir) == best or best["timesteps"] != checkpoint_timesteps:
         return
     tmp = run_dir / "best.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
-    shutil.copytree(checkpoint, tmp, ignore=shutil.ignore_patterns("replay_buffer.pkl", "state.json"))
+    shutil.copytree(run_dir / "checkpoint", tmp, ignore=shutil.ignore_patterns("replay_buffer.pkl", "state.json"))
     _write_json(tmp / "best.json", best)
     replace_folder(tmp, run_dir / "best")
 
@@ -219,13 +217,16 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     checkpoint = latest_checkpoint(run_dir)
     state = read_state(run_dir) or {"train_seconds": 0.0, "curve": [], "episodes": []}
     if checkpoint is not None:
-        sync_best(run_dir, state)
+        sync_best(run_dir, state, state["timesteps"])
     experiment = _experiment(spec, run_dir, checkpoint)
     model, _ = experiment.setup_experiment()
     eval_env = experiment.create_envs(1, eval_env=True)
     eval_env.seed(spec.seed + 10_000)
     metrics = EpisodeMetricsCallback(velocity=VELOCITY.get(spec.env_id))
     metrics.episodes = state["episodes"]
+
+    def episodes_left() -> bool:
+        return spec.max_episodes is None or len(state["episodes"]) < spec.max_episodes
 
     def evaluate(n_episodes: int, agent=None, env=None) -> tuple[float, float, list[float]]:
         if agent is None:
@@ -235,15 +236,6 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
             agent, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True
         )
         return float(np.mean(returns)), float(np.std(returns)), [float(r) for r in returns]
-
-    def save_model(folder: pathlib.Path) -> None:
-        model.save(folder / "model.zip")
-        if hasattr(model, "save_replay_buffer"):
-            model.save_replay_buffer(folder / "replay_buffer.pkl")
-        vec_normalize = model.get_vec_normalize_env()
-        if vec_normalize is not None:
-            (folder / spec.env_id).mkdir()
-            vec_normalize.save(str(folder / spec.env_id / "vecnormalize.pkl"))
 
     def evaluate_best(n_episodes: int) -> tuple[float, float, list[float]] | None:
         """The best-evaluated model, loaded from its folder with its own normalisation, on fresh episodes."""
@@ -268,10 +260,16 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         tmp = run_dir / "checkpoint.tmp"
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir()
-        save_model(tmp)
+        model.save(tmp / "model.zip")
+        if hasattr(model, "save_replay_buffer"):
+            model.save_replay_buffer(tmp / "replay_buffer.pkl")
+        vec_normalize = model.get_vec_normalize_env()
+        if vec_normalize is not None:
+            (tmp / spec.env_id).mkdir()
+            vec_normalize.save(str(tmp / spec.env_id / "vecnormalize.pkl"))
         _write_json(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
         replace_folder(tmp, run_dir / "checkpoint")
-        sync_best(run_dir, state)
+        sync_best(run_dir, state, int(model.num_timesteps))
 
     clock = {"start": time.time(), "steps_at_start": int(model.num_timesteps)}
     parent = os.getppid()
@@ -326,7 +324,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
                 progress("running")
                 self.next_eval += spec.eval_freq
                 self.segment_start = time.time()
-            return spec.max_episodes is None or len(state["episodes"]) < spec.max_episodes
+            return episodes_left()
 
         def _on_training_end(self) -> None:
             state["train_seconds"] += time.time() - self.segment_start
@@ -334,7 +332,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     progress("running")
     protocol = ProtocolCallback()
     remaining = spec.n_timesteps - model.num_timesteps
-    if remaining > 0 and (spec.max_episodes is None or len(state["episodes"]) < spec.max_episodes):
+    if remaining > 0 and episodes_left():
         model.learn(
             remaining,
             callback=CallbackList([metrics, protocol, *experiment.callbacks]),
