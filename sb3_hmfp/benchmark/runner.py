@@ -87,7 +87,8 @@ def _write_csv(path: pathlib.Path, rows: list[dict]) -> None:
     tmp = path.with_suffix(".csv.tmp")
     with open(tmp, "w", newline="") as file:
         if rows:
-            writer = csv.DictWriter(file, fieldnames=list(rows[0]))
+            # Every key of every row, in order of first appearance (a resumed run's older rows may lack newer keys).
+            writer = csv.DictWriter(file, fieldnames=list(dict.fromkeys(key for row in rows for key in row)))
             writer.writeheader()
             writer.writerows(rows)
     os.replace(tmp, path)
@@ -204,6 +205,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import sync_envs_normalization
 
+    started = time.time()
     th.set_num_threads(1)
     run_dir = pathlib.Path(folder) / spec.name
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -216,6 +218,13 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     restore_folders(run_dir)
     checkpoint = latest_checkpoint(run_dir)
     state = read_state(run_dir) or {"train_seconds": 0.0, "curve": [], "episodes": []}
+    # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the sessions that
+    # ran it: what a user waits for. Time after the last checkpoint of a killed session is not counted.
+    wall_before = state.get("wall_seconds", 0.0)
+
+    def wall_seconds() -> float:
+        return round(wall_before + time.time() - started, 2)
+
     if checkpoint is not None:
         sync_best(run_dir, state, state["timesteps"])
     experiment = _experiment(spec, run_dir, checkpoint)
@@ -267,6 +276,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         if vec_normalize is not None:
             (tmp / spec.env_id).mkdir()
             vec_normalize.save(str(tmp / spec.env_id / "vecnormalize.pkl"))
+        state["wall_seconds"] = wall_seconds()
         _write_json(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
         replace_folder(tmp, run_dir / "checkpoint")
         sync_best(run_dir, state, int(model.num_timesteps))
@@ -316,6 +326,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
                     {
                         "timesteps": int(self.num_timesteps),
                         "train_seconds": round(state["train_seconds"], 2),
+                        "wall_seconds": wall_seconds(),
                         "mean_return": mean,
                         "std_return": std,
                     }
@@ -361,10 +372,12 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         "threshold": spec.threshold,
         "threshold_timesteps": reached[0]["timesteps"] if reached else None,
         "threshold_seconds": reached[0]["train_seconds"] if reached else None,
+        "threshold_wall_seconds": reached[0].get("wall_seconds") if reached else None,
         "peak_memory_mb": round(peak_memory_mb(), 1),
         # Algorithms without a Q-critic (PPO, A2C...) report their value loss in the critic-loss panel.
         "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
     }
+    result["wall_seconds"] = wall_seconds()
     _write_csv(run_dir / "curve.csv", state["curve"])
     _write_csv(run_dir / "episodes.csv", state["episodes"])
     _write_json(result_path, result)
