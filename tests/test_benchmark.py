@@ -60,6 +60,10 @@ def test_tiny_benchmark_writes_results_table_and_figures(tiny_benchmark):
         result = json.loads((tiny_benchmark / run / "result.json").read_text())
         assert result["timesteps"] >= 2048 and len(result["final_returns"]) == 2
         assert result["steps_per_second"] > 0 and result["peak_memory_mb"] > 0
+        # Wall-clock covers training and the evaluations and checkpoints around it.
+        curve = np.genfromtxt(tiny_benchmark / run / "curve.csv", delimiter=",", names=True)
+        assert np.all(curve["wall_seconds"] > curve["train_seconds"]) and np.all(np.diff(curve["wall_seconds"]) > 0)
+        assert result["wall_seconds"] > max(result["train_seconds"], curve["wall_seconds"][-1])
         assert (tiny_benchmark / run / "curve.csv").exists() and (tiny_benchmark / run / "episodes.csv").exists()
     report = (tiny_benchmark / "report.md").read_text()
     assert "| hmfp | 2/2 |" in report and "| ppo | 2/2 |" in report and "hmfp/ppo =" in report
@@ -182,6 +186,9 @@ def test_report_gives_each_algorithms_best_evaluation_and_time_to_threshold(tiny
         assert row["threshold_median_seconds"] == (pytest.approx(np.median(seconds)) if seconds else None)
     report = (tiny_benchmark / "report.md").read_text()
     assert "best eval IQM" in report and "training minutes to -200" in report
+    longest = max(json.loads((tiny_benchmark / f"hmfp_seed{seed}" / "result.json").read_text())["wall_seconds"] for seed in [0, 1])
+    assert summary["algos"]["hmfp"]["wall_minutes_max"] == pytest.approx(longest / 60)
+    assert "longest run (wall-clock minutes)" in report and "wall-clock minutes to the threshold" in report
     assert f"`{json.loads((tiny_benchmark / 'meta.json').read_text())['commands'][0]['command']}`" in report
 
 
@@ -251,6 +258,8 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     assert result["timesteps"] == 4096
     assert state["curve"][: len(saved["curve"])] == saved["curve"]  # what was recorded before the kill is kept
     assert [p["timesteps"] for p in state["curve"]] == [1024, 2048, 3072, 4096]
+    # Wall-clock is summed over both sessions: the killed one's, up to its last checkpoint, is not lost.
+    assert result["wall_seconds"] - result["train_seconds"] >= saved["wall_seconds"] - saved["train_seconds"]
 
 
 @pytest.mark.parametrize(

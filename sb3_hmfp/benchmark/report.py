@@ -107,6 +107,9 @@ def summarize(folder: pathlib.Path) -> dict:
             row["threshold_median_seconds"] = float(np.median(seconds)) if seconds else None
             train_seconds = [r["train_seconds"] for r in finished if r.get("train_seconds") is not None]
             row["train_minutes_max"] = max(train_seconds) / 60 if train_seconds else None
+            # Set-up, training, evaluations and checkpoints (runs from before it was recorded have none).
+            wall_seconds = [r["wall_seconds"] for r in finished if r.get("wall_seconds") is not None]
+            row["wall_minutes_max"] = max(wall_seconds) / 60 if wall_seconds else None
         # The best-evaluated model of each run, re-evaluated on final_eval_episodes fresh episodes.
         best_models = [r["best_mean_return"] for r in finished if r.get("best_mean_return") is not None]
         if best_models:
@@ -141,8 +144,8 @@ def markdown_table(summary: dict) -> str:
         f"eval IQM at {summary['matched_timesteps']:,} steps | best eval IQM [95% CI] | "
         f"best model's final return IQM [95% CI] (runs) | "
         f"steps to {_fmt(threshold, 0)} (median, reached) | training minutes to {_fmt(threshold, 0)} (median) | "
-        f"longest run (training minutes) | env steps/s | peak memory (MiB) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        f"longest run (training minutes) | longest run (wall-clock minutes) | env steps/s | peak memory (MiB) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for algo, row in summary["algos"].items():
         final = (
@@ -177,7 +180,7 @@ def markdown_table(summary: dict) -> str:
         lines.append(
             f"| {algo} | {row['finished']}/{row['runs']} | {_fmt(row.get('timesteps'), 0)} | {final} | {mean} | "
             f"{matched} | {best} | {best_model} | {hit} | {minutes} | {_fmt(row.get('train_minutes_max'))} | "
-            f"{_fmt(row.get('steps_per_second'), 0)} | {_fmt(row.get('peak_memory_mb'), 0)} |"
+            f"{_fmt(row.get('wall_minutes_max'))} | {_fmt(row.get('steps_per_second'), 0)} | {_fmt(row.get('peak_memory_mb'), 0)} |"
         )
     ratios = summary.get("speed_ratios", {})
     if ratios:
@@ -203,6 +206,10 @@ def run_rows(folder: pathlib.Path) -> list[dict]:
             row["episodes"] = len(episodes)
             seconds = result.get("train_seconds", max((p["train_seconds"] for p in _curve(entry)), default=0.0))
             row["train_minutes"] = seconds / 60
+            wall = result.get("wall_seconds", max((p.get("wall_seconds") or 0.0 for p in _curve(entry)), default=0.0))
+            row["wall_minutes"] = wall / 60 if wall else None
+            hit = result.get("threshold_wall_seconds")
+            row["threshold_wall_minutes"] = None if hit is None else hit / 60
             for key in ("final_mean_return", "final_std_return", "best_eval_timesteps", "best_eval_return",
                         "best_mean_return", "best_std_return"):
                 row[key] = result.get(key)
@@ -227,10 +234,11 @@ def runs_table(rows: list[dict]) -> str:
         return "—" if mean is None else f"{mean:.1f} ± {std:.1f}"
 
     lines = [
-        "| run | env steps | training episodes | training minutes | final return (mean ± std) | "
+        "| run | env steps | training episodes | training minutes | wall-clock minutes | "
+        "wall-clock minutes to the threshold | final return (mean ± std) | "
         "best eval (steps: return) | best model's final return | max episode reward | max 100-episode average | "
         "last critic loss | mean hull velocity, last 100 episodes (m/s) | max hull velocity (m/s) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for row in rows:
         best_eval = (
@@ -240,7 +248,7 @@ def runs_table(rows: list[dict]) -> str:
         loss_text = "—" if loss is None else f"{loss:.3g}" + (" (value loss)" if row["critic_loss_key"] == "train/value_loss" else "")
         lines.append(
             f"| {row['run']}{'' if row['finished'] else ' (unfinished)'} | {row['timesteps']:,} | {row['episodes']:,} | "
-            f"{row['train_minutes']:.1f} | {pm(row['final_mean_return'], row['final_std_return'])} | {best_eval} | "
+            f"{row['train_minutes']:.1f} | {_fmt(row['wall_minutes'])} | {_fmt(row['threshold_wall_minutes'])} | {pm(row['final_mean_return'], row['final_std_return'])} | {best_eval} | "
             f"{pm(row['best_mean_return'], row['best_std_return'])} | {_fmt(row.get('max_episode_reward'))} | "
             f"{_fmt(row.get('max_avg100_reward'))} | {loss_text} | {_fmt(row.get('mean_velocity_last100'), 2)} | "
             f"{_fmt(row.get('max_velocity'), 2)} |"
@@ -352,8 +360,10 @@ def write_report(folder: str | pathlib.Path) -> str:
             f"Protocol: deterministic evaluation on a separate env every {meta['protocol']['eval_freq']:,} env steps "
             f"({meta['protocol']['eval_episodes']} episodes), final evaluation over {meta['protocol']['final_eval_episodes']} "
             "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
-            "Training wall-clock excludes evaluation and checkpoint time; it is measured on a shared machine (up to "
-            "n-jobs runs at once, plus any other benchmark started beside them), so compare speeds within one table. "
+            "Training minutes exclude evaluation and checkpoint time; wall-clock minutes are the whole run (set-up, "
+            "training, evaluations, checkpoints, final evaluations; summed over resumed sessions). Both are measured on "
+            "a shared machine (up to n-jobs runs at once, plus any other benchmark started beside them), so compare "
+            "speeds within one table. "
             "Best eval: IQM over seeds of each run's best periodic evaluation. Best model: the model of that "
             "evaluation (kept as rl-zoo's EvalCallback keeps best_model.zip), re-evaluated on as many fresh episodes "
             "as the final evaluation.",
