@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Session 4's long runs (issue on the walker target): the candidate config with more off-policy reuse,
+# benchmarks/configs/walker_reuse.yml, 3 seeds at 1M steps: seeds 0 and 1 side by side on the 2 cores, then
+# seed 2 alone on the machine, so that its wall-clock is that of a run with the machine to itself.
+# Run from the repository root; started again, it resumes unfinished runs and skips finished ones.
+set -euo pipefail
+run() {
+    python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp --seeds "$@" --n-timesteps 1000000 \
+        --eval-freq 40000 --n-jobs "$#" --hmfp-config benchmarks/configs/walker_reuse.yml \
+        --output benchmarks/results/BipedalWalker-v3-reuse --refresh 300
+}
+run 0 1
+run 2
