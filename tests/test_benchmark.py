@@ -3,6 +3,7 @@
 import json
 import os
 import pathlib
+import shutil
 import signal
 import subprocess
 import sys
@@ -13,6 +14,7 @@ import pytest
 
 from sb3_hmfp import HMFP
 from sb3_hmfp.benchmark.__main__ import main as benchmark_main
+from sb3_hmfp.benchmark.report import read_csv
 from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
 
 TINY = [
@@ -224,6 +226,32 @@ def test_report_rebuilds_from_the_committed_files_alone(tiny_benchmark, tmp_path
         assert (clone / name).exists(), name
 
 
+def test_run_from_before_wall_clock_was_recorded_shows_none_not_a_partial_figure(tiny_benchmark, tmp_path):
+    # A folder made before wall-clock was recorded: no wall_seconds in results, curves or checkpoints.
+    old = tmp_path / "old"
+    shutil.copytree(tiny_benchmark, old)
+    for run in ["hmfp_seed0", "hmfp_seed1", "ppo_seed0", "ppo_seed1"]:
+        result = json.loads((old / run / "result.json").read_text())
+        del result["wall_seconds"], result["threshold_wall_seconds"]
+        (old / run / "result.json").write_text(json.dumps(result))
+        state_path = old / run / "checkpoint" / "state.json"
+        state = json.loads(state_path.read_text())
+        del state["wall_seconds"]
+        for point in state["curve"]:
+            del point["wall_seconds"]
+        state_path.write_text(json.dumps(state))
+    benchmark_main(["report", str(old)])
+    hmfp_row = next(line for line in (old / "report.md").read_text().splitlines() if line.startswith("| hmfp |"))
+    assert hmfp_row.split(" | ")[11] == "—"  # longest run (wall-clock minutes)
+    # Extending one of its runs: the new session alone is not the run's wall-clock.
+    options = ["--env", "Pendulum-v1", "--algos", "hmfp", "--seeds", "0", "--n-timesteps", "3072", *TINY[10:]]
+    benchmark_main([*options, "--output", str(old)])
+    result = json.loads((old / "hmfp_seed0" / "result.json").read_text())
+    assert result["timesteps"] == 3072 and result["wall_seconds"] is None
+    curve = read_csv(old / "hmfp_seed0" / "curve.csv")
+    assert [p["timesteps"] for p in curve] == [1024, 2048, 3072] and all(p["wall_seconds"] is None for p in curve)
+
+
 def test_rerun_skips_finished_runs(tiny_benchmark):
     runs = ["hmfp_seed0", "hmfp_seed1", "ppo_seed0", "ppo_seed1"]
     stamps = {run: os.path.getmtime(tiny_benchmark / run / "result.json") for run in runs}
@@ -250,6 +278,9 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     assert (folder / "hmfp_seed0" / "result.json").exists() and not (folder / "hmfp_seed1" / "result.json").exists()
     saved = json.loads(checkpoint_state.read_text())
     finished_stamp = os.path.getmtime(folder / "hmfp_seed0" / "result.json")
+    # Mark the killed session's wall-clock so that the resumed run must be seen to add to it.
+    killed_state = json.loads(checkpoint_state.read_text())
+    checkpoint_state.write_text(json.dumps(dict(killed_state, wall_seconds=killed_state["wall_seconds"] + 10_000)))
 
     subprocess.run(command, check=True, capture_output=True, timeout=300)
     assert os.path.getmtime(folder / "hmfp_seed0" / "result.json") == finished_stamp
@@ -259,7 +290,7 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     assert state["curve"][: len(saved["curve"])] == saved["curve"]  # what was recorded before the kill is kept
     assert [p["timesteps"] for p in state["curve"]] == [1024, 2048, 3072, 4096]
     # Wall-clock is summed over both sessions: the killed one's, up to its last checkpoint, is not lost.
-    assert result["wall_seconds"] - result["train_seconds"] >= saved["wall_seconds"] - saved["train_seconds"]
+    assert result["wall_seconds"] > killed_state["wall_seconds"] + 10_000
 
 
 @pytest.mark.parametrize(

@@ -3,9 +3,7 @@
 # PPO's epochs (5 instead of 10), so that a run stays within the 60-minute bound. Why: the gait was found
 # between 360k and 840k steps across six seeds of hmfp.yml; the off-policy half is what makes HMFP walk
 # (PPO alone: 110 at 1M), so compute moves from PPO's epochs to critic updates. Run by:
-#   python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp --seeds 0 1 2 --n-timesteps 1000000 \
-#       --eval-freq 40000 --n-jobs 2 --hmfp-config benchmarks/configs/walker_reuse.yml \
-#       --output benchmarks/results/BipedalWalker-v3-reuse
+#   bash benchmarks/run_session4.sh   (seeds 0 and 1 side by side, then seed 2 alone on the machine)
 # Result: benchmarks/NOTES.md (session 4).
 BipedalWalker-v3:
   n_timesteps: !!float 1e6

@@ -107,9 +107,10 @@ def summarize(folder: pathlib.Path) -> dict:
             row["threshold_median_seconds"] = float(np.median(seconds)) if seconds else None
             train_seconds = [r["train_seconds"] for r in finished if r.get("train_seconds") is not None]
             row["train_minutes_max"] = max(train_seconds) / 60 if train_seconds else None
-            # Set-up, training, evaluations and checkpoints (runs from before it was recorded have none).
-            wall_seconds = [r["wall_seconds"] for r in finished if r.get("wall_seconds") is not None]
-            row["wall_minutes_max"] = max(wall_seconds) / 60 if wall_seconds else None
+            # Set-up, training, evaluations and checkpoints; unknown ("—") unless every finished run recorded it
+            # (runs from before it was recorded have none).
+            wall_seconds = [r.get("wall_seconds") for r in finished]
+            row["wall_minutes_max"] = None if None in wall_seconds else max(wall_seconds) / 60
         # The best-evaluated model of each run, re-evaluated on final_eval_episodes fresh episodes.
         best_models = [r["best_mean_return"] for r in finished if r.get("best_mean_return") is not None]
         if best_models:

@@ -205,7 +205,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import sync_envs_normalization
 
-    started = time.time()
+    started = time.monotonic()  # after the process's start and imports (a few seconds, not counted)
     th.set_num_threads(1)
     run_dir = pathlib.Path(folder) / spec.name
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -219,11 +219,12 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     checkpoint = latest_checkpoint(run_dir)
     state = read_state(run_dir) or {"train_seconds": 0.0, "curve": [], "episodes": []}
     # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the sessions that
-    # ran it: what a user waits for. Time after the last checkpoint of a killed session is not counted.
-    wall_before = state.get("wall_seconds", 0.0)
+    # ran it: what a user waits for. Time after the last checkpoint of a killed session is not counted. A run
+    # resumed from a checkpoint made before wall-clock was recorded has none (None), not a partial figure.
+    wall_before = state.get("wall_seconds", 0.0 if checkpoint is None else None)
 
-    def wall_seconds() -> float:
-        return round(wall_before + time.time() - started, 2)
+    def wall_seconds() -> float | None:
+        return None if wall_before is None else round(wall_before + time.monotonic() - started, 2)
 
     if checkpoint is not None:
         sync_best(run_dir, state, state["timesteps"])
