@@ -79,6 +79,21 @@ def test_actor_step_changes_the_ppo_actor_and_raises_q_on_its_batch():
     assert th.equal(policy.log_std, log_std_before)
 
 
+def test_actor_step_computes_no_critic_weight_gradients_and_restores_frozen_flags():
+    model = filled_model()
+    policy = model.policy
+    frozen = policy.critic.q_networks[0][0].bias
+    frozen.requires_grad_(False)  # a user's choice, which the actor step must leave as it was
+    policy.critic.optimizer.zero_grad(set_to_none=True)
+    batch = model.replay_buffer.sample(64)
+    model._update_actor(batch.observations)
+    # Q_phi is differentiated through, not trained: its weights got no gradient; the actor's did.
+    assert all(parameter.grad is None for parameter in policy.critic.parameters())
+    assert all(parameter.grad is not None for parameter in policy.action_net.parameters())
+    assert not frozen.requires_grad
+    assert all(p.requires_grad for p in policy.critic.parameters() if p is not frozen)
+
+
 def test_critic_step_lowers_the_td_error_on_its_batch():
     model = filled_model(critic_learning_rate=1e-3)
     batch = model.replay_buffer.sample(64)

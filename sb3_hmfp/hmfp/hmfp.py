@@ -333,8 +333,8 @@ class HMFP(PPO):
                 self._update_targets()
 
         # PPO's optimiser does not hold the critic, but PPO clips the gradient norm over every policy parameter:
-        # gradients left here (critic regression, and the actor step's backward through Q) would shrink PPO's
-        # next minibatch steps. Clear them, as an update that owns its gradients should.
+        # gradients left here (the critic's regression, the actor's DPG step) would shrink PPO's next minibatch
+        # steps. Clear them, as an update that owns its gradients should.
         self.policy.critic.optimizer.zero_grad(set_to_none=True)
         self.policy.actor_optimizer.zero_grad(set_to_none=True)
         self.logger.record("train/n_off_policy_updates", self._n_off_policy_updates)
@@ -378,10 +378,19 @@ class HMFP(PPO):
 
     def _update_actor(self, observations: Any) -> tuple[float, float]:
         # Step 11: ascend Q_phi(s, mu_theta(s)) with the actor PPO trains (mu_theta is its Gaussian mean).
-        actor_q = self.policy.critic.q1_forward(observations, self.policy.critic_action(observations, self.mu_bound))
-        actor_loss = -self.off_policy_actor_weight * actor_q.mean()
-        self.policy.actor_optimizer.zero_grad()
-        actor_loss.backward()
+        # Q_phi is only differentiated through here, not trained: its weights get no gradient (which would be
+        # thrown away), sparing the backward pass Q1's weight-gradient products. The critic has its own
+        # features extractor, so nothing of the actor is frozen; each flag is restored as it was.
+        critic_flags = [(parameter, parameter.requires_grad) for parameter in self.policy.critic.parameters()]
+        self.policy.critic.requires_grad_(False)
+        try:
+            actor_q = self.policy.critic.q1_forward(observations, self.policy.critic_action(observations, self.mu_bound))
+            actor_loss = -self.off_policy_actor_weight * actor_q.mean()
+            self.policy.actor_optimizer.zero_grad()
+            actor_loss.backward()
+        finally:
+            for parameter, flag in critic_flags:
+                parameter.requires_grad_(flag)
         if self.off_policy_max_grad_norm is not None:
             th.nn.utils.clip_grad_norm_(self.policy.deterministic_actor_parameters(), self.off_policy_max_grad_norm)
         self.policy.actor_optimizer.step()
