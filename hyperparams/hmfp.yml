@@ -10,6 +10,9 @@
 # (best evals 295-314) but held on one only. Candidate with decayed rates: benchmarks/configs/walker_lin.yml.
 # With the session-2 fixes, 3 seeds at 1M (benchmarks/results/BipedalWalker-v3-fixed): 260.1, 312.1, 287.0 (IQM 286.4),
 # no collapse (every seed's best eval is its last), 52-54 training minutes a run with two runs on the 2 cores.
+# Session 4 (the entry below): 384 off-policy updates per rollout instead of 256 and 5 PPO epochs instead of 10
+# (benchmarks/configs/walker_reuse.yml), 3 seeds at 1M (benchmarks/results/BipedalWalker-v3-reuse): 304.1, 315.4, 315.8 (IQM 311.8 [304.1, 315.8]), every seed >= 300.
+# Costs ~64 training minutes per 1M steps on the session-4 machine (AMD EPYC), ~17% more than 256 updates.
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -17,7 +20,7 @@ BipedalWalker-v3:
   normalize: "dict(norm_obs=True, norm_reward=False)"
   n_steps: 256
   batch_size: 64
-  n_epochs: 10
+  n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.18
@@ -28,7 +31,7 @@ BipedalWalker-v3:
   buffer_size: 300000
   learning_starts: 10000
   off_policy_batch_size: 256
-  n_off_policy_updates: 256
+  n_off_policy_updates: 384
   n_critics: 2
   policy_delay: 2
   target_policy_noise: 0.2
