@@ -3,7 +3,7 @@
 
 # Hand-tuned first walker config (not yet swept): PPO part from rl-zoo's PPO entry, smaller rollouts so
 # that the replay buffer is refreshed often; TD3-style critic (twin Q, target smoothing) against
-# overestimation; 0.125 off-policy updates per env step.
+# overestimation; 0.125 off-policy updates per env step until session 4 (0.1875 now, see below).
 # Reached: 306.5 +/- 0.7 (deterministic, 50 episodes) after 1M steps, seed 0, 56 min of training
 # (benchmarks/results/walker_v1). 3-seed benchmark at 1M (benchmarks/results/BipedalWalker-v3, code before the
 # session-2 gradient fix): 303.6, 188.5, 273.4 (100 episodes; IQM 255.2): the gait is found on every seed
