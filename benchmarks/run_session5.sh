@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Session 5's long runs (issue on the walker target): the candidate config with twin 128-128 critics,
+# benchmarks/configs/walker_small_critic.yml, 3 seeds at 1M steps: seeds 0 and 1 side by side on the 2 cores, then
+# seed 2 (with one core to itself; a run alone is no faster than two side by side on this machine).
+# Run from the repository root; started again, it resumes unfinished runs and skips finished ones.
+set -euo pipefail
+run() {
+    python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp --seeds "$@" --n-timesteps 1000000 \
+        --eval-freq 40000 --n-jobs "$#" --hmfp-config benchmarks/configs/walker_small_critic.yml \
+        --output benchmarks/results/BipedalWalker-v3-small-critic --refresh 300
+}
+run 0 1
+run 2
