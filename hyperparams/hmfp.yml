@@ -55,8 +55,11 @@ Pendulum-v1:
   n_off_policy_updates: 256
   off_policy_batch_size: 128
 
-# Hand-set, not yet run (reached: nothing measured yet): the walker entry with rl-zoo's PPO Hardcore choices (ent_coef 0.001, lin_
-# schedules) and a larger buffer; the budget is rl-zoo's PPO one. To be tuned (issue on the walker target).
+# Hand-set (session 5, not swept): the solved walker entry above (384 off-policy updates per 2048-step rollout,
+# 5 PPO epochs, twin 256-256 critics) with a 1M buffer and rl-zoo's small PPO Hardcore entropy bonus (0.001);
+# constant rates, so that a run resumed across sessions keeps its schedule. Budget: rl-zoo's PPO one (10M),
+# run as far as time allows with `bash benchmarks/run_hardcore.sh` (resumable). Reached: see
+# benchmarks/results/BipedalWalkerHardcore-v3 and benchmarks/NOTES.md.
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7
   policy: 'MlpPolicy'
@@ -64,21 +67,22 @@ BipedalWalkerHardcore-v3:
   normalize: "dict(norm_obs=True, norm_reward=False)"
   n_steps: 256
   batch_size: 64
-  n_epochs: 10
+  n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
-  clip_range: lin_0.2
+  clip_range: 0.18
   ent_coef: 0.001
-  learning_rate: lin_2.5e-4
+  learning_rate: !!float 3e-4
   actor_learning_rate: !!float 1e-4
   critic_learning_rate: !!float 1e-3
   buffer_size: 1000000
   learning_starts: 10000
   off_policy_batch_size: 256
-  n_off_policy_updates: 256
+  n_off_policy_updates: 384
   n_critics: 2
   policy_delay: 2
   target_policy_noise: 0.2
+  target_noise_clip: 0.5
   tau: 0.005
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
 
