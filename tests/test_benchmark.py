@@ -271,12 +271,24 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint_state = folder / "hmfp_seed1" / "checkpoint" / "state.json"
     deadline = time.time() + 240
-    while time.time() < deadline and not checkpoint_state.exists():
+    curve_so_far = folder / "hmfp_seed1" / "curve.csv"
+    while time.time() < deadline and not (checkpoint_state.exists() and curve_so_far.exists()):
         time.sleep(0.5)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
     assert (folder / "hmfp_seed0" / "result.json").exists() and not (folder / "hmfp_seed1" / "result.json").exists()
     saved = json.loads(checkpoint_state.read_text())
+    # The unfinished run's curves are on disk beside its checkpoint (a kill may leave them one checkpoint behind).
+    written = [int(point["timesteps"]) for point in read_csv(curve_so_far)]
+    assert written and written == [point["timesteps"] for point in saved["curve"]][: len(written)]
+    # So a clone (checkpoints are git-ignored) reports the unfinished run from the committed files alone.
+    clone = tmp_path / "clone"
+    (clone / "hmfp_seed1").mkdir(parents=True)
+    (clone / "meta.json").write_bytes((folder / "meta.json").read_bytes())
+    for name in ["curve.csv", "episodes.csv"]:
+        (clone / "hmfp_seed1" / name).write_bytes((folder / "hmfp_seed1" / name).read_bytes())
+    benchmark_main(["report", str(clone)])
+    assert "| hmfp_seed1 (unfinished) |" in (clone / "report.md").read_text()
     finished_stamp = os.path.getmtime(folder / "hmfp_seed0" / "result.json")
     # Mark the killed session's wall-clock so that the resumed run must be seen to add to it.
     killed_state = json.loads(checkpoint_state.read_text())

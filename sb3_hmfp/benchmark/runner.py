@@ -13,7 +13,8 @@ Layout of a run folder::
     <run>/checkpoint/model.zip, replay_buffer.pkl, <env>/vecnormalize.pkl, state.json   (latest checkpoint)
     <run>/best/model.zip, <env>/vecnormalize.pkl, best.json                             (best evaluation so far)
     <run>/progress.json                                                                 (for the progress display)
-    <run>/result.json, episodes.csv, curve.csv                                          (once finished)
+    <run>/episodes.csv, curve.csv                              (the curves so far, at every checkpoint)
+    <run>/result.json                                                                   (once finished)
 """
 
 import argparse
@@ -92,6 +93,19 @@ def _write_csv(path: pathlib.Path, rows: list[dict]) -> None:
             writer.writeheader()
             writer.writerows(rows)
     os.replace(tmp, path)
+
+
+def write_curves(run_dir: pathlib.Path, state: dict) -> None:
+    """
+    Write a run's evaluation curve and per-episode metrics (``curve.csv``, ``episodes.csv``) from its state.
+    Done at every checkpoint, not only at the end, so that an unfinished run (a long one stopped at the end
+    of a session, to be resumed later) can be committed and reported without its git-ignored checkpoint.
+
+    :param run_dir: the run's folder
+    :param state: the run's state, as its checkpoint's ``state.json`` holds it
+    """
+    _write_csv(run_dir / "curve.csv", state["curve"])
+    _write_csv(run_dir / "episodes.csv", state["episodes"])
 
 
 def peak_memory_mb() -> float:
@@ -280,6 +294,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         state["wall_seconds"] = wall_seconds()
         _write_json(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
         replace_folder(tmp, run_dir / "checkpoint")
+        write_curves(run_dir, state)
         sync_best(run_dir, state, int(model.num_timesteps))
 
     clock = {"start": time.time(), "steps_at_start": int(model.num_timesteps)}
@@ -379,8 +394,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
     }
     result["wall_seconds"] = wall_seconds()
-    _write_csv(run_dir / "curve.csv", state["curve"])
-    _write_csv(run_dir / "episodes.csv", state["episodes"])
+    write_curves(run_dir, state)
     _write_json(result_path, result)
     progress("finished")
     model.get_env().close()
