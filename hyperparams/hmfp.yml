@@ -89,14 +89,16 @@ BipedalWalkerHardcore-v3:
 # Hand-set from rl-zoo's PPO entry (gae_lambda 0.98, n_epochs 4, ent_coef 0.01) with the walker's
 # off-policy part; gamma 0.99 (not PPO's 0.999) for the Q target. Budget: rl-zoo's DDPG one.
 # Reached: IQM 34.5 [-37.7, 109.9] (100 episodes) after 100k steps, 3 seeds (PPO: -88.5), far from the
-# 200 of "solved": benchmarks/results/LunarLanderContinuous-v3.
+# 200 of "solved": benchmarks/results/LunarLanderContinuous-v3. Session 5: the walker's 384 off-policy updates
+# per 2048-step rollout and 5 PPO epochs (was 256 and 4): IQM 125.5 [-12.7, 215.9] at 100k (215.9, 173.2, -12.7),
+# benchmarks/results/LunarLanderContinuous-v3-reuse (config benchmarks/configs/generalise.yml).
 LunarLanderContinuous-v3:
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_envs: 8
   n_steps: 256
   batch_size: 64
-  n_epochs: 4
+  n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.98
   ent_coef: 0.01
@@ -106,10 +108,11 @@ LunarLanderContinuous-v3:
   buffer_size: 300000
   learning_starts: 10000
   off_policy_batch_size: 256
-  n_off_policy_updates: 256
+  n_off_policy_updates: 384
   n_critics: 2
   policy_delay: 2
   target_policy_noise: 0.2
+  target_noise_clip: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[256, 256]))"
 
 # rl-zoo's tuned PPO entry (gSDE, tiny rollouts) plus 2 off-policy updates per 8-step rollout
