@@ -3,7 +3,7 @@
 
 # Hand-tuned first walker config (not yet swept): PPO part from rl-zoo's PPO entry, smaller rollouts so
 # that the replay buffer is refreshed often; TD3-style critic (twin Q, target smoothing) against
-# overestimation; 0.125 off-policy updates per env step until session 4 (0.1875 now, see below).
+# overestimation; 0.125 off-policy updates per env step (0.1875 in session 4, see below).
 # Reached: 306.5 +/- 0.7 (deterministic, 50 episodes) after 1M steps, seed 0, 56 min of training
 # (benchmarks/results/walker_v1). 3-seed benchmark at 1M (benchmarks/results/BipedalWalker-v3, code before the
 # session-2 gradient fix): 303.6, 188.5, 273.4 (100 episodes; IQM 255.2): the gait is found on every seed
@@ -13,6 +13,9 @@
 # Session 4 (the entry below): 384 off-policy updates per rollout instead of 256 and 5 PPO epochs instead of 10
 # (benchmarks/configs/walker_reuse.yml), 3 seeds at 1M (benchmarks/results/BipedalWalker-v3-reuse): 304.1, 315.4, 315.8 (IQM 311.8 [304.1, 315.8]), every seed >= 300.
 # Costs ~64 training minutes per 1M steps on the session-4 machine (AMD EPYC), ~17% more than 256 updates.
+# Session 5 (the entry below): back to 256 updates, keeping the 5 epochs (benchmarks/configs/walker_epochs5.yml),
+# 3 seeds at 1M (benchmarks/results/BipedalWalker-v3-epochs5): 313.6, 300.6, 308.0 (IQM 307.4 [300.6, 313.6]), every
+# seed >= 300, 56.5-61.7 wall-clock minutes a run with the benchmark's evaluations (~52 training minutes).
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -31,7 +34,7 @@ BipedalWalker-v3:
   buffer_size: 300000
   learning_starts: 10000
   off_policy_batch_size: 256
-  n_off_policy_updates: 384
+  n_off_policy_updates: 256
   n_critics: 2
   policy_delay: 2
   target_policy_noise: 0.2

@@ -5,7 +5,7 @@
 # between 360k and 840k steps across six seeds of hmfp.yml; the off-policy half is what makes HMFP walk
 # (PPO alone: 110 at 1M), so compute moves from PPO's epochs to critic updates. Run by:
 #   bash benchmarks/run_session4.sh   (seeds 0 and 1 side by side, then seed 2 alone on the machine)
-# Result: benchmarks/NOTES.md (session 4): every seed >= 300; since then the same values are hyperparams/hmfp.yml's
+# Result: benchmarks/NOTES.md (session 4): every seed >= 300; in session 4 these values were hyperparams/hmfp.yml's
 # walker entry (this file stays as the config the benchmark folder's command names).
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
