@@ -4,8 +4,7 @@
 # time allows (`bash benchmarks/run_session5b.sh 2`).
 # Run from the repository root; started again, it resumes unfinished runs and skips finished ones.
 set -euo pipefail
-seeds=("${@:-0 1}")
-seeds=(${seeds[*]})
-python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp --seeds "${seeds[@]}" --n-timesteps 1000000 \
-    --eval-freq 40000 --n-jobs "${#seeds[@]}" --hmfp-config benchmarks/configs/walker_epochs5.yml \
+[ "$#" -gt 0 ] || set -- 0 1
+python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp --seeds "$@" --n-timesteps 1000000 \
+    --eval-freq 40000 --n-jobs "$#" --hmfp-config benchmarks/configs/walker_epochs5.yml \
     --output benchmarks/results/BipedalWalker-v3-epochs5 --refresh 300

@@ -394,8 +394,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
     }
     result["wall_seconds"] = wall_seconds()
-    write_curves(run_dir, state)
-    _write_json(result_path, result)
+    _write_json(result_path, result)  # curve.csv and episodes.csv: written by the last save_checkpoint()
     progress("finished")
     model.get_env().close()
     eval_env.close()
