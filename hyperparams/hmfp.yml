@@ -7,10 +7,10 @@
 # Reached: 306.5 +/- 0.7 (deterministic, 50 episodes) after 1M steps, seed 0, 56 min of training
 # (benchmarks/results/walker_v1). 3-seed benchmark at 1M (benchmarks/results/BipedalWalker-v3, code before the
 # session-2 gradient fix): 303.6, 188.5, 273.4 (100 episodes; IQM 255.2): the gait is found on every seed
-# (best evals 295-314) but held on one only. Candidate with decayed rates: benchmarks/configs/walker_lin.yml.
+# (best evals 298.8-313.6) but held on one only. Candidate with decayed rates: benchmarks/configs/walker_lin.yml.
 # With the session-2 fixes, 3 seeds at 1M (benchmarks/results/BipedalWalker-v3-fixed): 260.1, 312.1, 287.0 (IQM 286.4),
 # no collapse (every seed's best eval is its last), 52-54 training minutes a run with two runs on the 2 cores.
-# Session 4 (the entry below): 384 off-policy updates per rollout instead of 256 and 5 PPO epochs instead of 10
+# Session 4: 384 off-policy updates per rollout instead of 256 and 5 PPO epochs instead of 10
 # (benchmarks/configs/walker_reuse.yml), 3 seeds at 1M (benchmarks/results/BipedalWalker-v3-reuse): 304.1, 315.4, 315.8 (IQM 311.8 [304.1, 315.8]), every seed >= 300.
 # Costs ~64 training minutes per 1M steps on the session-4 machine (AMD EPYC), ~17% more than 256 updates.
 # Session 5 (the entry below): back to 256 updates, keeping the 5 epochs (benchmarks/configs/walker_epochs5.yml),
@@ -58,8 +58,8 @@ Pendulum-v1:
   n_off_policy_updates: 256
   off_policy_batch_size: 128
 
-# Hand-set (session 5, not swept): the solved walker entry above (384 off-policy updates per 2048-step rollout,
-# 5 PPO epochs, twin 256-256 critics) with a 1M buffer and rl-zoo's small PPO Hardcore entropy bonus (0.001);
+# Hand-set (session 5, not swept): session 4's solved walker entry (benchmarks/configs/walker_reuse.yml: 384
+# off-policy updates per 2048-step rollout, 5 PPO epochs, twin 256-256 critics) with a 1M buffer and rl-zoo's small PPO Hardcore entropy bonus (0.001);
 # constant rates, so that a run resumed across sessions keeps its schedule. Budget: rl-zoo's PPO one (10M),
 # run as far as time allows with `bash benchmarks/run_hardcore.sh` (resumable). Reached: see
 # benchmarks/results/BipedalWalkerHardcore-v3 and benchmarks/NOTES.md.
