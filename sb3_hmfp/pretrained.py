@@ -14,10 +14,22 @@ import numpy as np
 AGENT_DIR = pathlib.Path(__file__).resolve().parent / "data" / "walker"
 
 
-def load_agent(env_id: str = "BipedalWalker-v3", seed: int = 0, render_mode: str | None = None):
+def load_agent(
+    env_id: str = "BipedalWalker-v3",
+    seed: int = 0,
+    render_mode: str | None = None,
+    model_path: str | pathlib.Path | None = None,
+    stats_path: str | pathlib.Path | None = None,
+):
     """
-    The shipped model and an evaluation env with its normalisation statistics (frozen).
+    The shipped model (or another saved HMFP model) and an evaluation env with its normalisation
+    statistics (frozen).
 
+    :param env_id: the env to evaluate it on
+    :param seed: the evaluation env's seed
+    :param render_mode: Gymnasium's render mode, for pictures
+    :param model_path: a saved HMFP model (default: the shipped walker)
+    :param stats_path: its ``VecNormalize`` statistics (default: the shipped walker's)
     :return: (model, VecNormalize-wrapped DummyVecEnv of one env)
     """
     import gymnasium as gym
@@ -28,9 +40,9 @@ def load_agent(env_id: str = "BipedalWalker-v3", seed: int = 0, render_mode: str
 
     env = DummyVecEnv([lambda: Monitor(gym.make(env_id, render_mode=render_mode))])
     env.seed(seed)
-    env = VecNormalize.load(str(AGENT_DIR / "vecnormalize.pkl"), env)
+    env = VecNormalize.load(str(stats_path or AGENT_DIR / "vecnormalize.pkl"), env)
     env.training, env.norm_reward = False, False
-    return HMFP.load(AGENT_DIR / "hmfp_walker.zip", env=env, device="cpu"), env
+    return HMFP.load(model_path or AGENT_DIR / "hmfp_walker.zip", env=env, device="cpu"), env
 
 
 def evaluate(episodes: int = 100, seed: int = 0) -> tuple[float, float]:

@@ -21,3 +21,46 @@ def test_frames_render_headless(tmp_path):
     assert len(frames) == 2 and frames[0].shape == (400, 600, 3) and frames[0].dtype == np.uint8
     main(["--episodes", "0", "--frames", str(tmp_path / "strip.png")])
     assert (tmp_path / "strip.png").stat().st_size > 1000
+
+
+def _evaluate_model_script():
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parent.parent / "benchmarks" / "evaluate_model.py"
+    spec = importlib.util.spec_from_file_location("evaluate_model", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_evaluate_model_loads_the_model_and_statistics_it_is_given(tmp_path):
+    import json
+    import shutil
+
+    import pytest
+
+    script = _evaluate_model_script()
+    model, stats = tmp_path / "model.zip", tmp_path / "stats.pkl"
+    shutil.copy(AGENT_DIR / "hmfp_walker.zip", model)
+    shutil.copy(AGENT_DIR / "vecnormalize.pkl", stats)
+    given = script.main(["--model", str(model), "--stats", str(stats), "--episodes", "1", "--seed", "0",
+                         "--output", str(tmp_path / "eval.json")])
+    assert given["mean_return"] == pytest.approx(evaluate(episodes=1, seed=0)[0])
+    assert json.loads((tmp_path / "eval.json").read_text())["returns"] == given["returns"]
+    # an untrained model, with its own statistics, is the one evaluated: it does not walk
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from sb3_hmfp import HMFP
+
+    env = VecNormalize(make_vec_env("BipedalWalker-v3", n_envs=1, seed=0), norm_reward=False)
+    HMFP("MlpPolicy", env, n_steps=64, seed=0).save(tmp_path / "untrained.zip")
+    env.save(str(tmp_path / "untrained.pkl"))
+    untrained = script.main(["--model", str(tmp_path / "untrained.zip"), "--stats", str(tmp_path / "untrained.pkl"),
+                             "--episodes", "1", "--seed", "0"])
+    assert untrained["mean_return"] < 100 < given["mean_return"]
+    with pytest.raises(SystemExit):  # a model without its statistics would be evaluated on unnormalised input
+        script.main(["--model", str(model), "--episodes", "1"])
+    with pytest.raises(SystemExit):
+        script.main(["--model", str(tmp_path / "missing.zip"), "--stats", str(stats), "--episodes", "1"])
