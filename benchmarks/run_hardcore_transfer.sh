@@ -4,8 +4,10 @@
 # faster? The paper does not say whether its Hardcore agent started from its walker; this measures it.
 # Hyperparameters: hyperparams/hmfp.yml's Hardcore entry (rl-zoo loads them over the saved model's; the
 # network sizes are the same); an empty 1M replay buffer. rl-zoo's EvalCallback evaluates it every 100k steps
-# (10 deterministic episodes, evaluations.npz) and its checkpoint callback saves model, replay buffer and
-# statistics every 100k steps under OUTPUT/hmfp/.
+# (10 deterministic episodes, evaluations.npz, best_model.zip) and its checkpoint callback saves the model
+# every 100k steps under OUTPUT/hmfp/. Stop it with Ctrl-C (SIGINT): rl-zoo then saves the last model, its
+# VecNormalize statistics and the replay buffer, from which `-i` can continue it (the periodic checkpoints
+# hold the model only).
 # Usage, from the repository root:  bash benchmarks/run_hardcore_transfer.sh [STEPS] [OUTPUT]
 set -euo pipefail
 steps=${1:-2000000}
