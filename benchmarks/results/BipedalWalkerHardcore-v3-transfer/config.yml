@@ -1,0 +1,50 @@
+!!python/object/apply:collections.OrderedDict
+- - - actor_learning_rate
+    - 0.0001
+  - - batch_size
+    - 64
+  - - buffer_size
+    - 1000000
+  - - clip_range
+    - 0.18
+  - - critic_learning_rate
+    - 0.001
+  - - ent_coef
+    - 0.001
+  - - gae_lambda
+    - 0.95
+  - - gamma
+    - 0.99
+  - - learning_rate
+    - 0.0003
+  - - learning_starts
+    - 10000
+  - - n_critics
+    - 2
+  - - n_envs
+    - 8
+  - - n_epochs
+    - 5
+  - - n_off_policy_updates
+    - 384
+  - - n_steps
+    - 256
+  - - n_timesteps
+    - 10000000.0
+  - - normalize
+    - dict(norm_obs=True, norm_reward=False)
+  - - off_policy_batch_size
+    - 256
+  - - policy
+    - MlpPolicy
+  - - policy_delay
+    - 2
+  - - policy_kwargs
+    - dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256,
+      256]))
+  - - target_noise_clip
+    - 0.5
+  - - target_policy_noise
+    - 0.2
+  - - tau
+    - 0.005
