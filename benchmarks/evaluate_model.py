@@ -17,9 +17,7 @@ import numpy as np
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from stable_baselines3.common.evaluation import evaluate_policy
-
-    from sb3_hmfp.pretrained import load_agent
+    from sb3_hmfp.pretrained import episode_returns
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", default="BipedalWalker-v3")
@@ -34,9 +32,7 @@ def main(argv: list[str] | None = None) -> dict:
     for path in (args.model, args.stats):
         if path is not None and not path.is_file():
             parser.error(f"{path} does not exist")
-    model, env = load_agent(args.env, seed=args.seed, model_path=args.model, stats_path=args.stats)
-    returns, _ = evaluate_policy(model, env, n_eval_episodes=args.episodes, deterministic=True, return_episode_rewards=True)
-    env.close()
+    returns = episode_returns(args.episodes, args.seed, env_id=args.env, model_path=args.model, stats_path=args.stats)
     result = {
         "env_id": args.env,
         "model": str(args.model or "shipped walker"),
@@ -44,7 +40,7 @@ def main(argv: list[str] | None = None) -> dict:
         "seed": args.seed,
         "mean_return": float(np.mean(returns)),
         "std_return": float(np.std(returns)),
-        "returns": [float(r) for r in returns],
+        "returns": returns,
     }
     print(f"{args.env}, {result['model']}: {result['mean_return']:.1f} ± {result['std_return']:.1f} over {args.episodes} episodes")
     if args.output is not None:

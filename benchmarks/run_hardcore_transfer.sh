@@ -13,6 +13,7 @@ set -euo pipefail
 steps=${1:-2000000}
 output=${2:-runs/hardcore_transfer}
 init="$output/init"
+# rl-zoo's `-i` reads the statistics from MODEL_DIR/ENV_ID/vecnormalize.pkl: the walker's, filed under Hardcore's name
 mkdir -p "$init/BipedalWalkerHardcore-v3"
 cp sb3_hmfp/data/walker/hmfp_walker.zip "$init/model.zip"
 cp sb3_hmfp/data/walker/vecnormalize.pkl "$init/BipedalWalkerHardcore-v3/vecnormalize.pkl"

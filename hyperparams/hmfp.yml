@@ -59,8 +59,8 @@ Pendulum-v1:
   off_policy_batch_size: 128
 
 # Hand-set (session 5, not swept): session 4's solved walker entry (benchmarks/configs/walker_reuse.yml: 384
-# off-policy updates per 2048-step rollout, 5 PPO epochs, twin 256-256 critics) with a 1M buffer and rl-zoo's small PPO Hardcore entropy bonus (0.001);
-# constant rates, so that a run resumed across sessions keeps its schedule. Budget: rl-zoo's PPO one (10M),
+# off-policy updates per 2048-step rollout, 5 PPO epochs, twin 256-256 critics) with a 1M buffer and rl-zoo's
+# small PPO Hardcore entropy bonus (0.001); constant rates, so that a run resumed across sessions keeps its schedule. Budget: rl-zoo's PPO one (10M),
 # run as far as time allows with `bash benchmarks/run_hardcore.sh` (resumable). Reached: see
 # benchmarks/results/BipedalWalkerHardcore-v3 and benchmarks/NOTES.md.
 BipedalWalkerHardcore-v3:

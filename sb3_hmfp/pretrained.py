@@ -45,14 +45,26 @@ def load_agent(
     return HMFP.load(model_path or AGENT_DIR / "hmfp_walker.zip", env=env, device="cpu"), env
 
 
-def evaluate(episodes: int = 100, seed: int = 0) -> tuple[float, float]:
-    """Mean and std of the deterministic return of the shipped agent over ``episodes`` episodes."""
+def episode_returns(episodes: int = 100, seed: int = 0, **agent) -> list[float]:
+    """
+    Deterministic returns of ``episodes`` episodes of the shipped agent, or of the model ``agent`` names.
+
+    :param episodes: how many episodes
+    :param seed: the evaluation env's seed
+    :param agent: ``load_agent``'s ``env_id``, ``model_path`` and ``stats_path``
+    """
     from stable_baselines3.common.evaluation import evaluate_policy
 
-    model, env = load_agent(seed=seed)
-    mean, std = evaluate_policy(model, env, n_eval_episodes=episodes, deterministic=True)
+    model, env = load_agent(seed=seed, **agent)
+    returns, _ = evaluate_policy(model, env, n_eval_episodes=episodes, deterministic=True, return_episode_rewards=True)
     env.close()
-    return float(mean), float(std)
+    return [float(r) for r in returns]
+
+
+def evaluate(episodes: int = 100, seed: int = 0) -> tuple[float, float]:
+    """Mean and std of the deterministic return of the shipped agent over ``episodes`` episodes."""
+    returns = episode_returns(episodes, seed)
+    return float(np.mean(returns)), float(np.std(returns))
 
 
 def record_frames(max_steps: int = 600, every: int = 6, seed: int = 0) -> list[np.ndarray]:
