@@ -40,7 +40,20 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--max-episodes", type=int, default=None, help="also stop each run after this many training episodes"
     )
+    parser.add_argument(
+        "--time-budget",
+        type=float,
+        default=None,
+        help="also stop each run after this many minutes of training wall-clock (evaluations and checkpoints not "
+        "counted; summed over the pieces of an interrupted run)",
+    )
     parser.add_argument("--eval-freq", type=int, default=25_000, help="evaluate and checkpoint every N env steps")
+    parser.add_argument(
+        "--eval-minutes",
+        type=float,
+        default=None,
+        help="also evaluate and checkpoint every M minutes of training wall-clock (for the equal-compute report)",
+    )
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--final-eval-episodes", type=int, default=100)
     parser.add_argument("--threshold", type=float, default=None, help="return for time-to-threshold (default per env)")
@@ -78,6 +91,8 @@ def main(argv: list[str] | None = None) -> None:
             args.threshold,
             args.hmfp_config,
             args.max_episodes,
+            args.time_budget,
+            args.eval_minutes,
         )
         output = args.output or f"benchmarks/results/{args.env}"
         command = "python -m sb3_hmfp.benchmark " + " ".join(hide_password(arg) if "://" in arg else arg for arg in argv)

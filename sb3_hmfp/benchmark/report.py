@@ -8,7 +8,7 @@ import numpy as np
 
 from sb3_hmfp.benchmark.runner import read_state
 
-ALGO_ORDER = ("hmfp", "ppo", "ddpg", "td3", "sac")
+ALGO_ORDER = ("hmfp", "ppo", "ddpg", "td3", "sac", "tqc", "crossq")
 
 
 def iqm_interval(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[float, float, float]:
@@ -78,16 +78,58 @@ def _episodes(entry: dict) -> list[dict]:
     return state.get("episodes", [])
 
 
+def time_budget(folder: pathlib.Path) -> float | None:
+    """The largest training-time budget (minutes) the folder's commands gave (None: none had one)."""
+    meta = json.loads((folder / "meta.json").read_text())
+    budgets = [entry["time_budget"] for entry in meta["commands"] if entry.get("time_budget")]
+    return max(budgets) if budgets else None
+
+
+def return_at_minutes(entry: dict, minutes: float) -> float | None:
+    """
+    A run's evaluation return once ``minutes`` of training wall-clock had passed: its first evaluation made at
+    or after that time (runs evaluated every ``--eval-minutes`` make one then, within one update), or its last
+    evaluation when it finished on another budget before then (None: an unfinished run not there yet).
+    """
+    curve = _curve(entry)
+    later = [p["mean_return"] for p in curve if p["train_seconds"] >= minutes * 60]
+    if later:
+        return later[0]
+    return curve[-1]["mean_return"] if curve and entry["result"] is not None else None
+
+
+def iqm_curves(scores: np.ndarray, reps: int = 500, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    IQM over runs at every point of ``scores`` (runs x points) with 95% stratified-bootstrap intervals, the way
+    rliable draws its sample-efficiency curves.
+    """
+    from rliable import library as rly
+    from rliable import metrics
+
+    np.random.seed(seed)
+    frames = scores.shape[1]
+    points, intervals = rly.get_interval_estimates(
+        {"x": scores.reshape(scores.shape[0], 1, frames)},
+        lambda x: np.array([metrics.aggregate_iqm(x[..., frame]) for frame in range(frames)]),
+        reps=reps,
+    )
+    return points["x"], intervals["x"][0], intervals["x"][1]
+
+
 def summarize(folder: pathlib.Path) -> dict:
     """Per-algorithm figures of the table (IQM and CI of final returns, speed, time-to-threshold...)."""
     meta = json.loads((folder / "meta.json").read_text())
     runs = load_runs(folder)
     reached = [max((p["timesteps"] for p in _curve(e)), default=0) for entries in runs.values() for e in entries]
     matched = min(reached) if reached else 0
+    budget = time_budget(folder)
     summary = {
         "env_id": meta["protocol"]["env_id"],
         "threshold": meta["protocol"]["threshold"],
         "matched_timesteps": matched,
+        "time_budget": budget,
+        # The equal-compute view: every algorithm's return at each quarter of the time budget.
+        "time_marks": [budget * quarter / 4 for quarter in (1, 2, 3, 4)] if budget else [],
         "algos": {},
     }
     for algo, entries in runs.items():
@@ -124,12 +166,25 @@ def summarize(folder: pathlib.Path) -> dict:
         at_matched = np.array([x for x in at_matched if x is not None])
         if len(at_matched) and matched > 0:
             row["matched_iqm"], row["matched_ci_low"], row["matched_ci_high"] = iqm_interval(at_matched)
+        row["at_minutes"] = {}
+        for minutes in summary["time_marks"]:
+            values = [return_at_minutes(e, minutes) for e in entries]
+            values = np.array([v for v in values if v is not None])
+            if len(values):
+                iqm, low, high = iqm_interval(values)
+                row["at_minutes"][f"{minutes:g}"] = {"iqm": iqm, "ci_low": low, "ci_high": high, "runs": len(values)}
+        if finished:
+            row["stopped_by"] = sorted({r.get("stopped_by", "n_timesteps") for r in finished})
+            row["timesteps_median"] = float(np.median([r["timesteps"] for r in finished]))
         summary["algos"][algo] = row
     speeds = {algo: row.get("steps_per_second") for algo, row in summary["algos"].items()}
     if speeds.get("hmfp"):
         summary["speed_ratios"] = {
             f"hmfp/{algo}": speeds["hmfp"] / speed for algo, speed in speeds.items() if algo != "hmfp" and speed
         }
+        for algo, row in summary["algos"].items():
+            if speeds.get(algo):
+                row["speed_vs_hmfp"] = speeds[algo] / speeds["hmfp"]
     return summary
 
 
@@ -191,6 +246,67 @@ def markdown_table(summary: dict) -> str:
             + ", ".join(f"{name} = {ratio:.2f}" for name, ratio in ratios.items())
         )
     return "\n".join(lines)
+
+
+def _interval(cell: dict | None) -> str:
+    if cell is None:
+        return "—"
+    return f"{_fmt(cell.get('iqm'))} [{_fmt(cell.get('ci_low'))}, {_fmt(cell.get('ci_high'))}]"
+
+
+def equal_compute_table(summary: dict) -> str:
+    """
+    The equal-compute view (a folder whose runs had ``--time-budget``): each algorithm's evaluation return at
+    every quarter of the budget, env steps reached, training minutes to the threshold, env steps/s as a ratio
+    to HMFP's. Empty when no command gave a time budget.
+    """
+    marks = summary.get("time_marks") or []
+    if not marks:
+        return ""
+    threshold = _fmt(summary["threshold"], 0)
+    lines = [
+        "| algorithm | runs finished | "
+        + " | ".join(f"return at {minutes:g} min, IQM [95% CI] (runs)" for minutes in marks)
+        + f" | env steps reached (median) | stopped by | training minutes to {threshold} (median; runs reached) | "
+        "env steps/s | env steps/s ÷ HMFP's |",
+        "| --- | --- | " + " | ".join("---" for _ in marks) + " | --- | --- | --- | --- | --- |",
+    ]
+    for algo, row in summary["algos"].items():
+        cells = []
+        for minutes in marks:
+            cell = row["at_minutes"].get(f"{minutes:g}")
+            cells.append("—" if cell is None else f"{_interval(cell)} ({cell['runs']})")
+        seconds = row.get("threshold_median_seconds")
+        reached = (
+            f"{_fmt(None if seconds is None else seconds / 60)} ({row['threshold_reached']}/{row['finished']})"
+            if "threshold_reached" in row
+            else "—"
+        )
+        lines.append(
+            f"| {algo} | {row['finished']}/{row['runs']} | {' | '.join(cells)} | {_fmt(row.get('timesteps_median'), 0)} | "
+            f"{', '.join(row.get('stopped_by', [])) or '—'} | {reached} | {_fmt(row.get('steps_per_second'), 0)} | "
+            f"{_fmt(row.get('speed_vs_hmfp'), 2)} |"
+        )
+    return "\n".join(lines)
+
+
+def equal_compute_section(summary: dict) -> list[str]:
+    """The report's equal-compute heading, reading and table (nothing when no command gave a time budget)."""
+    table = equal_compute_table(summary)
+    if not table:
+        return []
+    return [
+        f"## At equal compute: {summary['time_budget']:g} minutes of training per run",
+        "",
+        "Return at t minutes: each run's first evaluation once t minutes of training wall-clock had passed "
+        "(evaluations and checkpoints not counted; runs also evaluate every --eval-minutes, so that evaluation "
+        "falls at t within one update), or its last evaluation if it ended on its step budget before t; IQM over "
+        "seeds with a 95% stratified-bootstrap interval (rliable). Env steps/s ÷ HMFP's: the ratio of training "
+        "speeds measured in this folder.",
+        "",
+        table,
+        "",
+    ]
 
 
 def run_rows(folder: pathlib.Path) -> list[dict]:
@@ -269,6 +385,41 @@ def _band(ax, entries: list[dict], x_key: str, label: str) -> None:
     ax.fill_between(x, mean - std, mean + std, alpha=0.2)
 
 
+def minute_grid_scores(entries: list[dict], grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    The runs' returns on a grid of training minutes (runs x points): at each minute, the last evaluation made
+    by then, held after a finished run's end; only the grid points where every run has a value are kept.
+
+    :return: the kept minutes and the scores there
+    """
+    rows = []
+    for entry in entries:
+        curve = _curve(entry)
+        minutes = np.array([p["train_seconds"] / 60 for p in curve])
+        returns = np.array([p["mean_return"] for p in curve])
+        index = np.searchsorted(minutes, grid, side="right") - 1
+        row = np.where(index >= 0, returns[np.clip(index, 0, None)], np.nan)
+        if entry["result"] is None:  # unfinished: nothing known past its last evaluation
+            row[grid > minutes[-1]] = np.nan
+        rows.append(row)
+    scores = np.array(rows)
+    keep = ~np.isnan(scores).any(axis=0)
+    return grid[keep], scores[:, keep]
+
+
+def _iqm_band_by_minute(ax, entries: list[dict], label: str) -> None:
+    entries = [e for e in entries if _curve(e)]
+    if not entries:
+        return
+    end = max(_curve(e)[-1]["train_seconds"] / 60 for e in entries)
+    minutes, scores = minute_grid_scores(entries, np.linspace(0, end, 121))
+    if not len(minutes):
+        return
+    iqm, low, high = iqm_curves(scores)
+    ax.plot(minutes, iqm, label=f"{label} (n={len(entries)})")
+    ax.fill_between(minutes, low, high, alpha=0.2)
+
+
 def figures(folder: pathlib.Path) -> list[pathlib.Path]:
     """Return-vs-steps and return-vs-wall-clock (mean ± std band per algorithm), and the paper's four panels per algorithm."""
     import matplotlib
@@ -292,6 +443,24 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
     fig.suptitle(f"{env_id}: evaluation return (mean ± std over seeds)")
     fig.tight_layout()
     path = folder / "returns.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    written.append(path)
+
+    # The equal-compute view: every algorithm on one plot against training minutes, IQM with its 95% CI.
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for algo, entries in runs.items():
+        _iqm_band_by_minute(ax, entries, algo)
+    threshold = meta["protocol"].get("threshold")
+    if threshold is not None:
+        ax.axhline(threshold, color="grey", ls="--", lw=0.8)
+    ax.set_xlabel("training wall-clock (minutes; evaluations not counted)")
+    ax.set_ylabel("deterministic eval return")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(f"{env_id}: evaluation return against training time (IQM over seeds, 95% CI)")
+    fig.tight_layout()
+    path = folder / "returns_by_minute.png"
     fig.savefig(path, dpi=100)
     plt.close(fig)
     written.append(path)
@@ -371,6 +540,7 @@ def write_report(folder: str | pathlib.Path) -> str:
             "",
             table,
             "",
+            *equal_compute_section(summary),
             "Per run (the last five columns are the paper's figures, from the training episodes; hull velocity is "
             "obs[2] / 0.12, the hull's horizontal velocity in Box2D metres per second):",
             "",

@@ -60,6 +60,11 @@ class RunSpec:
     :param final_eval_episodes: episodes of the final evaluation
     :param threshold: return whose first reach gives time-to-threshold (None: not measured)
     :param config: yml config for HMFP (None: the project's ``hyperparams/hmfp.yml``)
+    :param time_budget: training budget in minutes of training wall-clock (evaluations and checkpoints not
+        counted, summed over the pieces of an interrupted run); the run ends at whichever budget comes first
+        (None: no time budget)
+    :param eval_minutes: also evaluate (and checkpoint) every this many minutes of training wall-clock, so that
+        runs of different speeds are all evaluated at the same training times (None: every ``eval_freq`` steps only)
     """
 
     algo: str
@@ -72,6 +77,8 @@ class RunSpec:
     threshold: float | None = None
     config: str | None = None
     max_episodes: int | None = None
+    time_budget: float | None = None
+    eval_minutes: float | None = None
 
     @property
     def name(self) -> str:
@@ -167,11 +174,27 @@ def sync_best(run_dir: pathlib.Path, state: dict, checkpoint_timesteps: int) -> 
     replace_folder(tmp, run_dir / "best")
 
 
+def out_of_time(train_seconds: float, spec: RunSpec) -> bool:
+    """Whether ``train_seconds`` of training have used up ``spec``'s time budget (never, without one)."""
+    return spec.time_budget is not None and train_seconds >= spec.time_budget * 60
+
+
 def is_finished(result: dict, spec: RunSpec) -> bool:
-    """Whether a run's result already covers ``spec``'s budget (steps, or episodes when it has one)."""
+    """Whether a run's result already covers ``spec``'s budget (steps, episodes or training time when it has them)."""
     if result["timesteps"] >= spec.n_timesteps:
         return True
+    if out_of_time(result.get("train_seconds", 0.0), spec):
+        return True
     return spec.max_episodes is not None and result.get("episodes", 0) >= spec.max_episodes
+
+
+def stop_reason(timesteps: int, episodes: int, train_seconds: float, spec: RunSpec) -> str:
+    """Which of ``spec``'s budgets ended the run: ``"time_budget"``, ``"n_timesteps"`` or ``"max_episodes"``."""
+    if out_of_time(train_seconds, spec):
+        return "time_budget"
+    if spec.max_episodes is not None and episodes >= spec.max_episodes and timesteps < spec.n_timesteps:
+        return "max_episodes"
+    return "n_timesteps"
 
 
 def read_state(run_dir: pathlib.Path) -> dict | None:
@@ -313,17 +336,28 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
                 "n_timesteps": spec.n_timesteps,
                 "episodes": len(state["episodes"]),
                 "max_episodes": spec.max_episodes,
+                "train_seconds": round(state["train_seconds"], 2),
+                "time_budget": spec.time_budget,
                 "last_eval": None if last is None else last["mean_return"],
                 "steps_per_second": trained / seconds if seconds > 0 and trained > 0 else None,
             },
         )
 
     class ProtocolCallback(BaseCallback):
-        """Evaluate and checkpoint every ``eval_freq`` env steps; training time excludes both."""
+        """
+        Evaluate and checkpoint every ``eval_freq`` env steps and every ``eval_minutes`` of training; stop when
+        the time budget is used up, after a last evaluation. Training time excludes evaluations and checkpoints.
+        """
 
         def __init__(self) -> None:
             super().__init__()
             self.next_eval = (model.num_timesteps // spec.eval_freq + 1) * spec.eval_freq
+            self.eval_seconds = None if not spec.eval_minutes else spec.eval_minutes * 60
+            self.next_eval_seconds = (
+                float("inf")
+                if self.eval_seconds is None
+                else (state["train_seconds"] // self.eval_seconds + 1) * self.eval_seconds
+            )
             self.segment_start = time.time()
 
         def _on_step(self) -> bool:
@@ -331,27 +365,35 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
                 # The benchmark process that started this run was killed: stop now, as it would have had us
                 # stop, rather than go on as an orphan (a restarted benchmark would run this run twice).
                 os._exit(1)
-            if self.num_timesteps >= self.next_eval:
-                state["train_seconds"] += time.time() - self.segment_start
-                mean, std, _ = evaluate(spec.eval_episodes)
-                best = state.get("best")
-                if best is None or mean > best["mean_return"]:
-                    # Recorded in the checkpoint saved below, and copied from it into best/ (sync_best).
-                    state["best"] = {"timesteps": int(self.num_timesteps), "mean_return": mean}
-                state["curve"].append(
-                    {
-                        "timesteps": int(self.num_timesteps),
-                        "train_seconds": round(state["train_seconds"], 2),
-                        "wall_seconds": wall_seconds(),
-                        "mean_return": mean,
-                        "std_return": std,
-                    }
-                )
-                save_checkpoint()
-                progress("running")
-                self.next_eval += spec.eval_freq
+            trained = state["train_seconds"] + time.time() - self.segment_start
+            no_time_left = out_of_time(trained, spec)
+            if self.num_timesteps >= self.next_eval or trained >= self.next_eval_seconds or no_time_left:
+                state["train_seconds"] = trained
+                self._evaluate_and_checkpoint()
+                while self.next_eval <= self.num_timesteps:
+                    self.next_eval += spec.eval_freq
+                while self.next_eval_seconds <= trained:
+                    self.next_eval_seconds += self.eval_seconds
                 self.segment_start = time.time()
-            return episodes_left()
+            return episodes_left() and not no_time_left
+
+        def _evaluate_and_checkpoint(self) -> None:
+            mean, std, _ = evaluate(spec.eval_episodes)
+            best = state.get("best")
+            if best is None or mean > best["mean_return"]:
+                # Recorded in the checkpoint saved below, and copied from it into best/ (sync_best).
+                state["best"] = {"timesteps": int(self.num_timesteps), "mean_return": mean}
+            state["curve"].append(
+                {
+                    "timesteps": int(self.num_timesteps),
+                    "train_seconds": round(state["train_seconds"], 2),
+                    "wall_seconds": wall_seconds(),
+                    "mean_return": mean,
+                    "std_return": std,
+                }
+            )
+            save_checkpoint()
+            progress("running")
 
         def _on_training_end(self) -> None:
             state["train_seconds"] += time.time() - self.segment_start
@@ -359,7 +401,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
     progress("running")
     protocol = ProtocolCallback()
     remaining = spec.n_timesteps - model.num_timesteps
-    if remaining > 0 and episodes_left():
+    if remaining > 0 and episodes_left() and not out_of_time(state["train_seconds"], spec):
         model.learn(
             remaining,
             callback=CallbackList([metrics, protocol, *experiment.callbacks]),
@@ -375,6 +417,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         "timesteps": int(model.num_timesteps),
         "train_seconds": round(state["train_seconds"], 2),
         "steps_per_second": model.num_timesteps / state["train_seconds"] if state["train_seconds"] > 0 else None,
+        "stopped_by": stop_reason(int(model.num_timesteps), len(state["episodes"]), state["train_seconds"], spec),
         "final_mean_return": mean,
         "final_std_return": std,
         "final_returns": returns,

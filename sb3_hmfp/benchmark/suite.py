@@ -19,7 +19,9 @@ from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, is_finished, run
 from sb3_hmfp.zoo.cli import UsageError, check_algo, check_config_entry, check_env, config_path
 
 #: What must be the same for two commands to share a results folder (budget, algos and seeds may grow).
-PROTOCOL_KEYS = ("env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold", "config", "max_episodes")
+PROTOCOL_KEYS = (
+    "env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold", "config", "max_episodes", "eval_minutes"
+)
 
 PACKAGES = ("sb3-hmfp", "stable-baselines3", "rl-zoo3", "torch", "gymnasium", "numpy", "optuna", "rliable", "box2d")
 
@@ -73,14 +75,21 @@ def make_specs(
     threshold: float | None,
     hmfp_config: str | None = None,
     max_episodes: int | None = None,
+    time_budget: float | None = None,
+    eval_minutes: float | None = None,
 ) -> list[RunSpec]:
     """
     Check the request and return its runs (same seeds for every algorithm; ``hmfp_config``: HMFP's yml file;
-    ``max_episodes``: an episode budget besides the step budget, see ``RunSpec``).
+    ``max_episodes`` and ``time_budget``: an episode budget and a training-time budget in minutes besides the
+    step budget; ``eval_minutes``: evaluate every so many training minutes too; see ``RunSpec``).
     """
     check_env(env_id, [])
     if max_episodes is not None and max_episodes < 1:
         raise UsageError(f"--max-episodes must be a positive number of training episodes, got {max_episodes}")
+    if time_budget is not None and not 0 < time_budget < float("inf"):
+        raise UsageError(f"--time-budget must be a positive number of training minutes, got {time_budget}")
+    if eval_minutes is not None and not 0 < eval_minutes < float("inf"):
+        raise UsageError(f"--eval-minutes must be a positive number of training minutes, got {eval_minutes}")
     for algo in algos:
         check_algo(algo)
         path = config_path(algo, hmfp_config if algo == "hmfp" else None)
@@ -90,10 +99,23 @@ def make_specs(
         threshold = THRESHOLDS.get(env_id)
     return [
         RunSpec(
-            algo, env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, threshold, hmfp_config, max_episodes
+            algo,
+            env_id,
+            seed,
+            n_timesteps,
+            eval_freq,
+            eval_episodes,
+            final_eval_episodes,
+            threshold,
+            hmfp_config,
+            max_episodes,
+            time_budget,
+            eval_minutes,
         )
-        for algo in algos
+        # Seed by seed, so that a benchmark stopped part-way (runs of an hour or more) has every algorithm's
+        # first seeds rather than all seeds of the first algorithms.
         for seed in seeds
+        for algo in algos
     ]
 
 
@@ -128,6 +150,7 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
             "algos": sorted({s.algo for s in specs}),
             "seeds": sorted({s.seed for s in specs}),
             "n_timesteps": specs[0].n_timesteps,
+            "time_budget": specs[0].time_budget,
         }
     )
     meta["runs"] = sorted(set(meta.get("runs", [])) | {s.name for s in specs})
@@ -155,6 +178,9 @@ def progress_lines(folder: pathlib.Path, specs: list[RunSpec]) -> list[str]:
             continue
         speed = progress.get("steps_per_second")
         eta = max(spec.n_timesteps - progress["timesteps"], 0) / speed if speed else None
+        if spec.time_budget is not None:  # training minutes left, whichever budget ends the run first
+            time_left = max(spec.time_budget * 60 - progress.get("train_seconds", 0.0), 0.0)
+            eta = time_left if eta is None else min(eta, time_left)
         last = progress.get("last_eval")
         done = progress["status"] == "finished" and is_finished(progress, spec)
         # A run finished at a smaller budget waits for a worker to extend it: its old speed says nothing yet.
