@@ -312,6 +312,9 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
         (["--env", "Pendulum-v9", "--algos", "hmfp"], "unknown --env 'Pendulum-v9'"),
         (["--env", "Hopper-v5", "--algos", "hmfp"], "hmfp.yml has no entry for 'Hopper-v5'"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--max-episodes", "0"], "--max-episodes must be a positive"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "--time-budget", "0"], "--time-budget must be a positive"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "--time-budget", "inf"], "--time-budget must be a positive"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-minutes", "-1"], "--eval-minutes must be a positive"),
     ],
 )
 def test_bad_input(args, message, tmp_path, capsys):
@@ -439,3 +442,121 @@ def test_summarise_zoo_run_writes_the_curve_and_episode_figures_of_an_rl_zoo_run
     assert '"training_episodes": 6' in out.stdout
     empty = subprocess.run([sys.executable, str(script), str(tmp_path / "nothing"), str(output)], capture_output=True, text=True)
     assert empty.returncode == 2 and "not an rl-zoo run folder" in empty.stderr
+
+
+TIMED = [
+    "--env",
+    "Pendulum-v1",
+    "--seeds",
+    "0",
+    "--n-timesteps",
+    "1000000",
+    "--time-budget",
+    "0.1",
+    "--eval-minutes",
+    "0.04",
+    "--eval-freq",
+    "100000",
+    "--eval-episodes",
+    "1",
+    "--final-eval-episodes",
+    "1",
+    "--refresh",
+    "1",
+]
+
+
+@pytest.fixture(scope="module")
+def timed_benchmark(tmp_path_factory):
+    """On-policy (PPO), off-policy (TD3) and HMFP runs with a 6-second time budget, in one folder."""
+    folder = tmp_path_factory.mktemp("timed") / "pendulum"
+    benchmark_main([*TIMED, "--algos", "hmfp", "ppo", "td3", "--n-jobs", "2", "--output", str(folder)])
+    return folder
+
+
+def test_time_budget_ends_runs_before_their_step_budget_and_says_so(timed_benchmark):
+    for algo in ["hmfp", "ppo", "td3"]:
+        result = json.loads((timed_benchmark / f"{algo}_seed0" / "result.json").read_text())
+        assert result["stopped_by"] == "time_budget", algo
+        assert 0 < result["timesteps"] < 1_000_000
+        assert 6.0 <= result["train_seconds"] < 6.0 + 5.0, algo  # stopped at the first step past the budget
+        curve = read_csv(timed_benchmark / f"{algo}_seed0" / "curve.csv")
+        # Evaluated on the training clock (every 0.04 minutes, 2.4 s, between updates) although the step interval
+        # (100k) is never reached, and once more where the budget ran out.
+        assert len(curve) >= 2 and curve[0]["train_seconds"] < 6.0 and curve[-1]["timesteps"] == result["timesteps"]
+        assert curve[-1]["train_seconds"] >= 6.0
+        assert all(a["train_seconds"] < b["train_seconds"] for a, b in zip(curve, curve[1:]))
+
+
+def test_report_of_a_mixed_on_and_off_policy_benchmark_has_the_equal_compute_table(timed_benchmark):
+    report = (timed_benchmark / "report.md").read_text()
+    assert "## At equal compute: 0.1 minutes of training per run" in report
+    section = report.split("## At equal compute")[1].split("Per run")[0]
+    rows = [line for line in section.splitlines() if line.startswith("| ") and not line.startswith(("| algorithm", "| ---"))]
+    assert [row.split(" | ")[0] for row in rows] == ["| hmfp", "| ppo", "| td3"]
+    header = next(line for line in section.splitlines() if line.startswith("| algorithm"))
+    for minutes in ["0.025", "0.05", "0.075", "0.1"]:
+        assert f"return at {minutes} min" in header
+    assert all("time_budget" in row for row in rows)
+    assert rows[0].endswith("| 1.00 |")  # HMFP's speed as a ratio to itself
+    summary = json.loads((timed_benchmark / "summary.json").read_text())
+    assert summary["time_marks"] == [0.025, 0.05, 0.075, 0.1]
+    for algo in ["hmfp", "ppo", "td3"]:
+        assert set(summary["algos"][algo]["at_minutes"]) == {"0.025", "0.05", "0.075", "0.1"}
+        ratio = summary["algos"][algo]["speed_vs_hmfp"]
+        assert ratio == pytest.approx(summary["algos"][algo]["steps_per_second"] / summary["algos"]["hmfp"]["steps_per_second"])
+    assert (timed_benchmark / "returns_by_minute.png").exists()
+
+
+def test_return_at_minutes_and_the_minute_grid():
+    from sb3_hmfp.benchmark.report import minute_grid_scores, return_at_minutes
+
+    curve = [
+        {"timesteps": 100, "train_seconds": 61.0, "mean_return": -50.0},
+        {"timesteps": 200, "train_seconds": 121.0, "mean_return": 10.0},
+        {"timesteps": 300, "train_seconds": 180.5, "mean_return": 20.0},
+    ]
+    finished = {"state": {"curve": curve}, "result": {"timesteps": 300}}
+    unfinished = {"state": {"curve": curve}, "result": None}
+    assert return_at_minutes(finished, 1) == -50.0  # the first evaluation once a minute had passed
+    assert return_at_minutes(finished, 2) == 10.0
+    assert return_at_minutes(finished, 3) == 20.0
+    assert return_at_minutes(finished, 10) == 20.0  # ended on its step budget before 10 minutes: its last
+    assert return_at_minutes(unfinished, 10) is None  # not there yet
+    minutes, scores = minute_grid_scores([finished, unfinished], np.array([0.5, 1.5, 2.5, 3.5]))
+    # Before the first evaluation nothing is known; past the unfinished run's last evaluation neither.
+    assert minutes.tolist() == [1.5, 2.5]
+    assert scores.tolist() == [[-50.0, 10.0], [-50.0, 10.0]]
+
+
+@pytest.mark.slow
+def test_time_budgeted_run_resumes_after_a_kill_without_exceeding_its_budget(tmp_path):
+    folder = tmp_path / "bench"
+    options = [*TIMED, "--algos", "hmfp", "--time-budget", "0.2", "--output", str(folder)]
+    command = benchmark_command(*options)
+    process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint_state = folder / "hmfp_seed0" / "checkpoint" / "state.json"
+    deadline = time.time() + 240
+    while time.time() < deadline and not (
+        checkpoint_state.exists() and len(json.loads(checkpoint_state.read_text())["curve"]) >= 2
+    ):
+        time.sleep(0.2)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    assert not (folder / "hmfp_seed0" / "result.json").exists()
+    saved = json.loads(checkpoint_state.read_text())
+    assert 0 < saved["train_seconds"] < 12.0
+
+    subprocess.run(command, check=True, capture_output=True, timeout=300)
+    result = json.loads((folder / "hmfp_seed0" / "result.json").read_text())
+    state = json.loads(checkpoint_state.read_text())
+    assert result["stopped_by"] == "time_budget" and result["timesteps"] < 1_000_000
+    assert state["curve"][: len(saved["curve"])] == saved["curve"]  # the killed piece's evaluations are kept
+    # The budget is summed over both pieces: the resumed piece trained only what was left of the 12 seconds.
+    assert 12.0 <= result["train_seconds"] < 12.0 + 5.0
+    resumed = [p for p in state["curve"] if p["timesteps"] > saved["timesteps"]]
+    assert resumed and all(p["train_seconds"] > saved["train_seconds"] for p in resumed)
+    # Started again once finished, it is not trained further.
+    stamp = os.path.getmtime(folder / "hmfp_seed0" / "result.json")
+    benchmark_main(options)
+    assert os.path.getmtime(folder / "hmfp_seed0" / "result.json") == stamp

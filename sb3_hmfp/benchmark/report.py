@@ -129,7 +129,7 @@ def summarize(folder: pathlib.Path) -> dict:
         "matched_timesteps": matched,
         "time_budget": budget,
         # The equal-compute view: every algorithm's return at each quarter of the time budget.
-        "time_marks": [budget * quarter / 4 for quarter in (1, 2, 3, 4)] if budget else [],
+        "time_marks": [round(budget * quarter / 4, 6) for quarter in (1, 2, 3, 4)] if budget else [],
         "algos": {},
     }
     for algo, entries in runs.items():
