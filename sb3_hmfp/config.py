@@ -7,7 +7,7 @@ import yaml
 from torch import nn
 
 #: The project's own rl-zoo style config file.
-DEFAULT_HYPERPARAMS = pathlib.Path(__file__).resolve().parent.parent / "hyperparams" / "hmfp.yml"
+DEFAULT_HYPERPARAMS = pathlib.Path(__file__).resolve().parent / "hyperparams" / "hmfp.yml"
 
 #: Keys of an rl-zoo entry that describe the experiment rather than the algorithm.
 EXPERIMENT_KEYS = frozenset(

@@ -1,9 +1,10 @@
 """
 The main job: train HMFP on BipedalWalker-v3 with a progress bar, evaluate it, save it.
 
-    python -m sb3_hmfp.walker --n-timesteps 1000000 --output runs/walker
+    python -m sb3_hmfp.walker --n-timesteps 1000000 --output runs/BipedalWalker-v3
 
-Writes ``<output>/hmfp_walker.zip`` (the model), ``<output>/vecnormalize.pkl`` (observation
+Writes ``<output>/<name>.zip`` (the model; ``<name>`` is ``hmfp_<env>`` unless ``--name`` says otherwise),
+``<output>/vecnormalize.pkl`` (observation
 statistics), ``<output>/checkpoints/`` (model, replay buffer and statistics every ``--save-freq``
 steps; ``--resume`` continues from the latest), ``<output>/eval/`` (``EvalCallback`` results) and
 TensorBoard logs in ``<output>/tb``.
@@ -50,6 +51,11 @@ def latest_checkpoint(checkpoints: pathlib.Path) -> tuple[pathlib.Path, int] | N
     return path, steps
 
 
+def model_name(env_id: str) -> str:
+    """The main job's default model file name (without ``.zip``) for ``env_id``: ``hmfp_<env_id>``."""
+    return f"hmfp_{env_id}"
+
+
 def train_walker(
     output: str | pathlib.Path,
     env_id: str = "BipedalWalker-v3",
@@ -63,6 +69,7 @@ def train_walker(
     resume: bool = False,
     progress_bar: bool = True,
     verbose: int = 0,
+    name: str | None = None,
 ) -> dict:
     """
     Train HMFP with the ``env_id`` entry of ``hyperparams``, evaluate it and save it under ``output``.
@@ -79,6 +86,7 @@ def train_walker(
     :param resume: continue from the latest checkpoint in ``output/checkpoints`` if there is one
     :param progress_bar: show a progress bar
     :param verbose: SB3 verbosity
+    :param name: file name of the saved model, without ``.zip`` (None: ``hmfp_<env_id>``)
     :return: a summary (mean and std of the final evaluation, steps, wall-clock seconds), also
         written to ``output/summary.json``
     """
@@ -129,7 +137,8 @@ def train_walker(
     train_seconds = time.time() - start
 
     output.mkdir(parents=True, exist_ok=True)
-    model.save(output / "hmfp_walker")
+    model_path = output / f"{name or model_name(env_id)}.zip"
+    model.save(model_path)
     if isinstance(env, VecNormalize):
         env.save(str(output / "vecnormalize.pkl"))
     sync_envs_normalization(env, eval_env)
@@ -142,11 +151,12 @@ def train_walker(
         "mean_return": float(mean),
         "std_return": float(std),
         "seed": seed,
+        "model": model_path.name,
     }
     (output / "summary.json").write_text(json.dumps(summary, indent=2))
     print(
         f"{env_id}: mean return {mean:.1f} +/- {std:.1f} over {final_eval_episodes} episodes "
-        f"after {model.num_timesteps} steps ({train_seconds:.0f} s); model saved to {output / 'hmfp_walker.zip'}"
+        f"after {model.num_timesteps} steps ({train_seconds:.0f} s); model saved to {model_path}"
     )
     env.close()
     eval_env.close()
@@ -158,7 +168,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--env", default="BipedalWalker-v3", help="Gymnasium environment id")
     parser.add_argument("-n", "--n-timesteps", type=int, default=None, help="training budget (default: the config's)")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--output", default="runs/walker", help="output folder")
+    parser.add_argument("--output", default=None, help="output folder (default: runs/<env>)")
+    parser.add_argument("--name", default=None, help="file name of the saved model (default: hmfp_<env>)")
     parser.add_argument("--hyperparams", default=str(DEFAULT_HYPERPARAMS), help="rl-zoo style yml config")
     parser.add_argument("--eval-freq", type=int, default=25_000)
     parser.add_argument("--eval-episodes", type=int, default=10)
@@ -171,7 +182,7 @@ def main(argv: list[str] | None = None) -> None:
     gym.make(args.env).close()  # fail early, with Gymnasium's own message, on an unknown env id
     np.set_printoptions(precision=3)
     train_walker(
-        args.output,
+        args.output or f"runs/{args.env}",
         env_id=args.env,
         n_timesteps=args.n_timesteps,
         seed=args.seed,
@@ -183,6 +194,7 @@ def main(argv: list[str] | None = None) -> None:
         resume=args.resume,
         progress_bar=not args.no_progress_bar,
         verbose=args.verbose,
+        name=args.name,
     )
 
 

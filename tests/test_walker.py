@@ -43,8 +43,9 @@ def test_trains_evaluates_saves_and_resumes(tmp_path, tiny_config, capsys):
     summary = train_walker(output, **common)
     assert summary["timesteps"] == 512
     assert json.loads((output / "summary.json").read_text())["mean_return"] == summary["mean_return"]
+    assert summary["model"] == "hmfp_Pendulum-v1.zip"  # named after the env it was trained on
     for name in [
-        "hmfp_walker.zip",
+        "hmfp_Pendulum-v1.zip",
         "vecnormalize.pkl",
         "eval/evaluations.npz",
         "checkpoints/hmfp_512_steps.zip",
@@ -52,7 +53,7 @@ def test_trains_evaluates_saves_and_resumes(tmp_path, tiny_config, capsys):
         "checkpoints/hmfp_vecnormalize_512_steps.pkl",
     ]:
         assert (output / name).exists(), name
-    model = HMFP.load(output / "hmfp_walker.zip")
+    model = HMFP.load(output / "hmfp_Pendulum-v1.zip")
     assert model.policy.qf_arch == [32]
 
     summary = train_walker(output, n_timesteps=768, resume=True, **common)
@@ -78,9 +79,11 @@ def test_command_line_runs(tmp_path, tiny_config):
             "--final-eval-episodes",
             "1",
             "--no-progress-bar",
+            "--name",
+            "pendulum_agent",
         ]
     )
-    assert (tmp_path / "cli" / "hmfp_walker.zip").exists()
+    assert (tmp_path / "cli" / "pendulum_agent.zip").exists()
 
 
 def test_missing_entry_names_the_file_and_its_entries(tiny_config):

@@ -1,7 +1,7 @@
 # Do the walker's settings generalise? (issue on the walker target: "make them HMFP's documented defaults where
-# they generalise; check on Pendulum-v1 and LunarLanderContinuous-v3 that they do not break".) Session 5.
-# Each entry is hyperparams/hmfp.yml's entry for that env with the walker's choices put in; run by
-#   bash benchmarks/run_session5_checks.sh
+# they generalise; check on Pendulum-v1 and LunarLanderContinuous-v3 that they do not break".)
+# Each entry is sb3_hmfp/hyperparams/hmfp.yml's entry for that env with the walker's choices put in; run by
+#   bash benchmarks/generalise.sh
 # and compared with the committed 3-seed results of the unchanged entries (benchmarks/results/Pendulum-v1,
 # benchmarks/results/LunarLanderContinuous-v3: same seeds, budgets and evaluation protocol).
 
@@ -24,8 +24,9 @@ Pendulum-v1:
   target_policy_noise: 0.2
   target_noise_clip: 0.5
 
-# hmfp.yml's Lunar entry (already with TD3's options) with the walker's session-4 change: 384 off-policy updates
-# per 2048-step rollout instead of 256 (0.1875 per env step) and 5 PPO epochs instead of 4.
+# hmfp.yml's Lunar entry as it was (already with TD3's options; 256 updates, 4 epochs) with walker_reuse.yml's
+# change: 384 off-policy updates per 2048-step rollout (0.1875 per env step) and 5 PPO epochs. Since adopted as
+# hmfp.yml's Lunar entry.
 LunarLanderContinuous-v3:
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'

@@ -1,9 +1,10 @@
-# Ablation and 60-minute candidate (session 5): hyperparams/hmfp.yml's BipedalWalker-v3 entry (= walker_reuse.yml:
-# 384 off-policy updates per 2048-step rollout, 5 PPO epochs; every seed >= 300 at 1M, 74.5-81.0 wall-clock
-# minutes a run) with session 3's 256 updates, so 5 epochs is the only change from session 3's config
-# (10 epochs, 256 updates: IQM 286.4). Answers which of session 4's two changes mattered, and costs less:
-# the 384 updates are most of a run's time. Run by:
-#   bash benchmarks/run_session5b.sh   (seeds 0 and 1 side by side)
+# BipedalWalker-v3, 5 PPO epochs with 256 off-policy updates per 2048-step rollout: walker_reuse.yml
+# (384 updates, 5 PPO epochs) with the 256 updates of the 10-epoch entry (benchmarks/results/BipedalWalker-v3-epochs10,
+# IQM 286.4), so 5 epochs instead of 10 is the only change from that entry: which of walker_reuse.yml's two
+# changes mattered, at less cost (the 384 updates are most of a run's time). The same values as
+# sb3_hmfp/hyperparams/hmfp.yml's walker entry. Run by:
+#   bash benchmarks/walker_epochs5.sh   (seeds 0 and 1 side by side; `bash benchmarks/walker_epochs5.sh 2`: seed 2)
+# Result: benchmarks/results/BipedalWalker-v3-epochs5 (IQM 307.4 [300.6, 313.6]).
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'

@@ -1,10 +1,10 @@
-# Candidate walker config (session 2): hyperparams/hmfp.yml's BipedalWalker-v3 entry with PPO's and the
-# off-policy actor's learning rates decayed linearly to 0 over the budget (rl-zoo's lin_ schedules), so that
-# the gait found by ~800k steps is frozen rather than lost. Run by:
+# BipedalWalker-v3, learning rates decayed to 0: the 10-epoch walker entry (benchmarks/results/BipedalWalker-v3-epochs10)
+# with PPO's and the off-policy actor's learning rates decayed linearly to 0 over the budget (rl-zoo's lin_
+# schedules), so that a gait found by ~800k steps is frozen rather than lost. Run by:
 #   python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp --seeds 1 --n-timesteps 1000000 \
 #       --eval-freq 40000 --n-jobs 1 --hmfp-config benchmarks/configs/walker_lin.yml \
 #       --output benchmarks/results/BipedalWalker-v3-lin
-# Result: benchmarks/NOTES.md (session 2).
+# Result: benchmarks/NOTES.md, "Do learning rates decayed to 0 keep the walker's gait to the end?".
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'

@@ -1,12 +1,11 @@
-# Candidate walker config (session 4): hyperparams/hmfp.yml's BipedalWalker-v3 entry with more off-policy
-# reuse (384 instead of 256 critic updates per 2048-step rollout: 0.1875 per env step) paid for by half of
-# PPO's epochs (5 instead of 10), meant to keep a run within the 60-minute bound (it did not on session 4's
-# machine: 74.5-81.0 wall-clock minutes a run). Why: the gait was found
-# between 360k and 840k steps across six seeds of hmfp.yml; the off-policy half is what makes HMFP walk
-# (PPO alone: 110 at 1M), so compute moves from PPO's epochs to critic updates. Run by:
-#   bash benchmarks/run_session4.sh   (seeds 0 and 1 side by side, then seed 2 alone on the machine)
-# Result: benchmarks/NOTES.md (session 4): every seed >= 300; in session 4 these values were hyperparams/hmfp.yml's
-# walker entry (this file stays as the config the benchmark folder's command names).
+# BipedalWalker-v3, more off-policy reuse: the 10-epoch walker entry (benchmarks/results/BipedalWalker-v3-epochs10)
+# with 384 instead of 256 critic updates per 2048-step rollout (0.1875 per env step), paid for by half of PPO's
+# epochs (5 instead of 10). Why: the gait was found between 360k and 840k steps across six seeds of the
+# 10-epoch entry; the off-policy half is what makes HMFP walk (PPO alone: 110 at 1M), so compute moves from
+# PPO's epochs to critic updates. Run by:
+#   bash benchmarks/walker_reuse.sh   (seeds 0 and 1 side by side, then seed 2 alone on the machine)
+# Result: benchmarks/NOTES.md, "How many off-policy updates and PPO epochs for the walker?": every seed >= 300,
+# 74.5-81.0 wall-clock minutes a run (benchmarks/results/BipedalWalker-v3-reuse).
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'

@@ -1,9 +1,12 @@
-# Candidate walker config (session 5): hyperparams/hmfp.yml's BipedalWalker-v3 entry (= walker_reuse.yml, every
-# seed >= 300 at 1M but 74.5-81.0 wall-clock minutes a run) with twin 128-128 critics instead of 256-256.
-# Why: the off-policy updates are ~77% of training time and compute-bound matmuls; on 128-128 critics one
-# 384-update call costs 3.18 s instead of 5.86 s (-46%, benchmarks/NOTES.md, session 4), which should bring a
-# 1M-step run, evaluations included, under the 60-minute bound. Run by:
-#   bash benchmarks/run_session5.sh   (seeds 0 and 1 side by side, then seed 2)
+# BipedalWalker-v3, twin 128-128 critics: walker_reuse.yml (384 off-policy updates per 2048-step rollout,
+# 5 PPO epochs; every seed >= 300 at 1M but 74.5-81.0 wall-clock minutes a run) with twin 128-128 critics
+# instead of 256-256. Why: the off-policy updates are ~77% of training time and compute-bound matmuls; on
+# 128-128 critics one 384-update call costs 3.18 s instead of 5.86 s (-46%, benchmarks/NOTES.md, "Where does a
+# walker run spend its time?"), which should bring a 1M-step run, evaluations included, under the 60-minute
+# bound. Run by:
+#   bash benchmarks/walker_small_critic.sh   (seeds 0 and 1 side by side, then seed 2)
+# Result: benchmarks/NOTES.md, "How many off-policy updates and PPO epochs for the walker?"
+# (benchmarks/results/BipedalWalker-v3-small-critic).
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'

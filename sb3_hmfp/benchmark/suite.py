@@ -194,6 +194,15 @@ def progress_lines(folder: pathlib.Path, specs: list[RunSpec]) -> list[str]:
     return lines
 
 
+def run_in_own_process(spec: RunSpec, folder: pathlib.Path) -> dict:
+    """
+    ``run(spec, folder)`` in a fresh spawned process, so that every run starts from a clean interpreter and its
+    peak memory is its own (``ProcessPoolExecutor(max_tasks_per_child=1)`` does this from Python 3.11 only).
+    """
+    with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return pool.submit(run, spec, folder).result()
+
+
 def run_suite(
     folder: str | pathlib.Path,
     specs: list[RunSpec],
@@ -209,9 +218,8 @@ def run_suite(
     """
     folder = pathlib.Path(folder)
     check_folder(folder, specs, command or " ".join(sys.argv))
-    context = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(max_workers=n_jobs, mp_context=context, max_tasks_per_child=1) as pool:
-        futures = {pool.submit(run, spec, folder): spec for spec in specs}
+    with concurrent.futures.ThreadPoolExecutor(max_workers=n_jobs) as pool:
+        futures = {pool.submit(run_in_own_process, spec, folder): spec for spec in specs}
         pending = set(futures)
         while pending:
             done, pending = concurrent.futures.wait(pending, timeout=refresh_seconds)
