@@ -2,7 +2,7 @@
 The paper's table rows beside the replicated and the tuned runs' figures, from benchmark folders.
 
     python benchmarks/replication_table.py --paper-table 1 --replicated benchmarks/results/paper-BipedalWalker-v3 \
-        --tuned benchmarks/results/BipedalWalker-v3-fixed
+        --tuned benchmarks/results/BipedalWalker-v3-epochs10
 
 Every figure is per run (seed 0 / seed 1 / ...), from the runs' training episodes as the report's per-run
 table gives them (``sb3_hmfp.benchmark.report.run_rows``); nothing is averaged away.

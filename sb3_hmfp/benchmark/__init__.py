@@ -1,4 +1,4 @@
-"""Side-by-side benchmarks of HMFP and SB3's PPO, DDPG, TD3, SAC under one protocol (``../BENCHMARK.md``)."""
+"""Side-by-side benchmarks of HMFP and SB3's PPO, DDPG, TD3, SAC under one protocol (``docs/guide/benchmark.md``)."""
 
 from sb3_hmfp.benchmark.report import write_report
 from sb3_hmfp.benchmark.runner import RunSpec, run

@@ -1,5 +1,5 @@
 """
-One benchmark run (algorithm, env, seed) under the protocol of BENCHMARK.md, resumable after a kill.
+One benchmark run (algorithm, env, seed) under the protocol of docs/guide/benchmark.md, resumable after a kill.
 
 The model, its envs and its hyperparameters come from rl-zoo's ``ExperimentManager`` (HMFP with
 ``sb3_hmfp/hyperparams/hmfp.yml``, the others with the configs shipped in ``rl_zoo3``), exactly as

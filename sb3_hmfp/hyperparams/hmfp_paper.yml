@@ -1,10 +1,9 @@
-# The paper's appendix values for BipedalWalker-v3 (replication, issue on the paper's tables). Everything
-# not listed is HMFP's default, which is the paper's value where the paper gives one and SB3's PPO/DDPG
-# default where it does not (docs/replication.md lists those choices).
-# Budget: the paper trains 2000 episodes; at the 1600-step time limit that is at most 3.2M env steps.
-# Run with --max-episodes 2000 (docs/replication.md). Reached, seed 0: 2000 episodes in 1,326,655 steps, best
-# 100-episode training average -75.8 (paper -87.0), final deterministic return -59.2 (benchmarks/results/paper-BipedalWalker-v3);
-# Hardcore, seed 0: 2000 episodes in 395,916 steps, best 100-episode average -104.3 (paper +98.3).
+# The paper's appendix values (replication, issue on the paper's tables; docs/replication.md). Keys not listed take
+# HMFP's defaults: the paper's value where it gives one, SB3's PPO/DDPG default where it does not. Run with
+# --max-episodes 2000, the paper's budget (at most 3.2M steps at the 1600-step time limit).
+
+# The appendix's BipedalWalker-v3 values; seeds 0 and 2 at 2000 episodes: benchmarks/results/paper-BipedalWalker-v3
+# (best 100-episode training averages -75.8 and -102.6; paper -87.0).
 BipedalWalker-v3:
   n_timesteps: !!float 3.2e6
   policy: 'MlpPolicy'
@@ -17,6 +16,8 @@ BipedalWalker-v3:
   n_off_policy_updates: 64           # off-policy updates per on-policy update
   n_epochs: 10
 
+# The same values on Hardcore; seed 0 at 2000 episodes: benchmarks/results/paper-BipedalWalkerHardcore-v3
+# (best 100-episode training average -104.3; paper +98.3).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 3.2e6
   policy: 'MlpPolicy'
