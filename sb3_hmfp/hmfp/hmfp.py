@@ -1,19 +1,23 @@
 """HMFP: one actor trained by PPO's clipped surrogate and by DDPG's deterministic policy gradient."""
 
+import io
+import json
 import pathlib
+import zipfile
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3 import PPO
-from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer, RolloutBuffer
+from stable_baselines3.common.buffers import DictReplayBuffer, NStepReplayBuffer, ReplayBuffer, RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ConvertCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, get_parameters_by_name, polyak_update, update_learning_rate
+from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
 from torch.nn import functional as F
 
 from sb3_hmfp.hmfp.policies import MU_BOUNDS, CnnPolicy, HMFPPolicy, MlpPolicy, MultiInputPolicy
@@ -204,6 +208,21 @@ class HMFP(PPO):
                 f"HMFP needs a continuous Box action space (its Q-critic and deterministic actor work on "
                 f"real-valued actions), but the environment's action space is {self.action_space}"
             )
+        if replay_buffer_class is not None and issubclass(replay_buffer_class, HerReplayBuffer):
+            raise ValueError(
+                "HMFP does not support HerReplayBuffer: its goal relabelling changes rewards that PPO's half of the "
+                "update never sees; use ReplayBuffer, DictReplayBuffer or NStepReplayBuffer"
+            )
+        if self.env is not None and n_off_policy_updates > 0:
+            # SB3's buffers hold ``buffer_size // n_envs`` steps of each env: fewer transitions than buffer_size.
+            capacity = (buffer_size // self.n_envs) * self.n_envs
+            needed = max(learning_starts, off_policy_batch_size)
+            if needed > capacity:
+                raise ValueError(
+                    f"HMFP: the off-policy updates would never run: they wait for max(learning_starts={learning_starts}, "
+                    f"off_policy_batch_size={off_policy_batch_size}) = {needed} transitions, but the replay buffer holds "
+                    f"at most {capacity} (buffer_size={buffer_size} over n_envs={self.n_envs} envs)"
+                )
         self.critic_learning_rate = critic_learning_rate
         self.actor_learning_rate = actor_learning_rate
         self.buffer_size = buffer_size
@@ -235,6 +254,8 @@ class HMFP(PPO):
         if self.replay_buffer_class is None:
             self.replay_buffer_class = DictReplayBuffer if isinstance(self.observation_space, spaces.Dict) else ReplayBuffer
         replay_buffer_kwargs = {"handle_timeout_termination": True, **self.replay_buffer_kwargs}
+        if issubclass(self.replay_buffer_class, NStepReplayBuffer):
+            replay_buffer_kwargs.setdefault("gamma", self.gamma)  # its discounts enter the Q target
         self.replay_buffer = self.replay_buffer_class(
             self.buffer_size,
             self.observation_space,  # type: ignore[arg-type]
@@ -294,7 +315,33 @@ class HMFP(PPO):
         self._last_obs = rollout_last_obs
 
     save_replay_buffer = OffPolicyAlgorithm.save_replay_buffer
-    load_replay_buffer = OffPolicyAlgorithm.load_replay_buffer
+
+    def load_replay_buffer(self, path: str | pathlib.Path | io.BufferedIOBase, truncate_last_traj: bool = True) -> None:
+        """
+        Load a replay buffer saved with ``save_replay_buffer`` (SB3's ``OffPolicyAlgorithm.load_replay_buffer``),
+        refusing one made for other observation or action spaces or another number of envs, which would load
+        and then fail in ``learn`` (or, worse, train on transitions of another task).
+
+        :param path: the pickled replay buffer
+        :param truncate_last_traj: passed on to SB3 (only used by ``HerReplayBuffer``, which HMFP refuses)
+        """
+        previous = self.replay_buffer
+        OffPolicyAlgorithm.load_replay_buffer(self, path, truncate_last_traj)  # type: ignore[arg-type]
+        loaded = self.replay_buffer
+        problems = []
+
+        def one_line(space: spaces.Space) -> str:
+            return " ".join(repr(space).split())
+
+        if loaded.observation_space != self.observation_space:
+            problems.append(f"observation space {one_line(loaded.observation_space)} (the model's: {one_line(self.observation_space)})")
+        if loaded.action_space != self.action_space:
+            problems.append(f"action space {one_line(loaded.action_space)} (the model's: {one_line(self.action_space)})")
+        if self.env is not None and loaded.n_envs != self.n_envs:
+            problems.append(f"n_envs={loaded.n_envs} (the model's env has {self.n_envs})")
+        if problems:
+            self.replay_buffer = previous
+            raise ValueError(f"{path} is a replay buffer for another setting: {'; '.join(problems)}")
 
     # ------------------------------------------------------------------ updates (paper steps 5-12)
 
@@ -309,7 +356,7 @@ class HMFP(PPO):
 
     def _train_off_policy(self) -> None:
         # Steps 7-12: n DDPG (optionally TD3) updates on replay batches.
-        stored = self.replay_buffer.size() * self.n_envs
+        stored = self.replay_buffer.size() * self.replay_buffer.n_envs
         self.logger.record("train/replay_buffer_size", stored)
         if self.n_off_policy_updates == 0 or stored < max(self.learning_starts, self.off_policy_batch_size):
             self.logger.record("train/n_off_policy_updates", self._n_off_policy_updates)
@@ -327,9 +374,10 @@ class HMFP(PPO):
             batch = self.replay_buffer.sample(self.off_policy_batch_size, env=self._vec_normalize_env)
             critic_losses.append(self._update_critic(batch))
             if self._n_off_policy_updates % self.policy_delay == 0:
-                actor_loss, actor_q = self._update_actor(batch.observations)
-                actor_losses.append(actor_loss)
-                actor_qs.append(actor_q)
+                if self.off_policy_actor_weight > 0:  # weight 0: the critic learns, the actor is PPO's alone
+                    actor_loss, actor_q = self._update_actor(batch.observations)
+                    actor_losses.append(actor_loss)
+                    actor_qs.append(actor_q)
                 self._update_targets()
 
         # PPO's optimiser does not hold the critic, but PPO clips the gradient norm over every policy parameter:
@@ -364,7 +412,9 @@ class HMFP(PPO):
                 next_actions = (next_actions + noise).clamp(-1.0, 1.0)
             next_q = th.cat(self.policy.critic_target(batch.next_observations, next_actions), dim=1)
             next_q, _ = th.min(next_q, dim=1, keepdim=True)
-            target_q = batch.rewards + (1 - batch.dones) * self.gamma * next_q
+            # An n-step buffer (SB3's NStepReplayBuffer) gives each sample's discount gamma^k, as TD3 reads it.
+            discounts = getattr(batch, "discounts", None)
+            target_q = batch.rewards + (1 - batch.dones) * (self.gamma if discounts is None else discounts) * next_q
         # Step 10: minimise (Q_phi(s, a) - y)^2 for every Q-network.
         current_q = self.policy.critic(batch.observations, batch.actions)
         critic_loss = sum(F.mse_loss(q, target_q) for q in current_q)
@@ -429,7 +479,14 @@ class HMFP(PPO):
         return super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "critic_lr_schedule", "actor_lr_schedule", "_batch_norm_stats"]
+        # The replay side's last observation belongs to the env of this process, like PPO's ``_last_obs``.
+        return [
+            *super()._excluded_save_params(),
+            "critic_lr_schedule",
+            "actor_lr_schedule",
+            "_batch_norm_stats",
+            "_replay_last_obs",
+        ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts = ["policy", "policy.optimizer", "policy.critic.optimizer", "policy.actor_optimizer"]
@@ -447,7 +504,11 @@ class HMFP(PPO):
         **kwargs: Any,
     ) -> SelfHMFP:
         """Load an HMFP model saved with ``save`` (same arguments as SB3's ``BaseAlgorithm.load``)."""
-        data, _, _ = load_from_zip_file(path, device="cpu", custom_objects=custom_objects, load_data=True)
+        check_model_zip(path)
+        try:
+            data, _, _ = load_from_zip_file(path, device="cpu", custom_objects=custom_objects, load_data=True)
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{path} is corrupt: its 'data' entry is not valid JSON ({error})") from None
         if data is None or "n_off_policy_updates" not in data:
             policy_class = (data or {}).get("policy_class")
             saved_by = getattr(policy_class, "__name__", "unknown")
@@ -455,6 +516,35 @@ class HMFP(PPO):
                 f"{path} is not an HMFP model (its policy class is {saved_by}); load it with the algorithm that saved it"
             )
         return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)
+
+
+def check_model_zip(path: str | pathlib.Path | io.BufferedIOBase) -> None:
+    """
+    Refuse, with one line naming the file, a model zip that is cut short or damaged. A truncated SB3 zip is
+    otherwise misread: ``zipfile`` finds the end record of ``policy.pth``, a zip stored inside it, and reads that
+    archive instead, which has no ``data`` entry. File objects are left to SB3.
+
+    :raises ValueError: when ``path`` is no zip, a truncated or corrupt one, or a zip that is no SB3 model
+    """
+    if isinstance(path, io.IOBase):
+        return
+    path = pathlib.Path(path)
+    if not path.exists() and path.with_name(path.name + ".zip").exists():
+        path = path.with_name(path.name + ".zip")  # as SB3's ``open_path`` completes the suffix
+    if not path.exists():
+        return  # SB3 says so itself
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+            damaged = archive.testzip() if "data" in names else None
+    except (zipfile.BadZipFile, EOFError, OSError) as error:
+        raise ValueError(f"{path} is not a model zip, or a corrupt one ({error})") from None
+    if "data" not in names:
+        if any(name.endswith("data.pkl") for name in names):
+            raise ValueError(f"{path} is corrupt: the file is truncated (only an archive stored inside it can be read)")
+        raise ValueError(f"{path} is a zip but not a Stable-Baselines3 model (it has no 'data' entry)")
+    if damaged is not None:
+        raise ValueError(f"{path} is corrupt: its entry {damaged!r} fails its checksum")
 
 
 def _check_hyperparameters(params: dict[str, Any]) -> None:
@@ -479,13 +569,13 @@ def _check_hyperparameters(params: dict[str, Any]) -> None:
             fail(name, "in [0, 1]")
     for name in ["learning_rate", "critic_learning_rate", "actor_learning_rate", "clip_range", "clip_range_vf"]:
         value = params[name]
-        if value is not None and not callable(value) and not value > 0:
-            fail(name, "> 0 (or a schedule)")
+        if value is not None and not callable(value) and not 0 < value < np.inf:
+            fail(name, "a finite number > 0 (or a schedule)")
     for name in ["ent_coef", "vf_coef", "off_policy_actor_weight", "target_policy_noise", "target_noise_clip"]:
-        if not params[name] >= 0:
-            fail(name, ">= 0")
+        if not 0 <= params[name] < np.inf:
+            fail(name, "a finite number >= 0")
     for name in ["max_grad_norm", "off_policy_max_grad_norm", "target_kl"]:
-        if params[name] is not None and not params[name] > 0:
+        if params[name] is not None and not params[name] > 0:  # NaN fails too; inf means no limit
             fail(name, "> 0 or None")
     if params["mu_bound"] not in MU_BOUNDS:
         fail("mu_bound", f"one of {MU_BOUNDS}")
