@@ -51,11 +51,14 @@ def main() -> None:
     print("check_env: Reach passes SB3's environment checks")
     gym.register("Reach-v0", entry_point=Reach, max_episode_steps=100)
 
-    env = make_vec_env("Reach-v0", n_envs=4, seed=0)
+    # gym.make applies the registered TimeLimit (a callable: given the id, make_vec_env would ask for rgb_array rendering).
+    env = make_vec_env(lambda: gym.make("Reach-v0"), n_envs=4, seed=0)
     model = HMFP("MlpPolicy", env, n_steps=256, learning_starts=1000, n_off_policy_updates=64, seed=0, verbose=1)
     model.learn(TIMESTEPS)
-    mean_reward, std_reward = evaluate_policy(model, make_vec_env("Reach-v0", seed=1000), n_eval_episodes=EPISODES)
+    eval_env = make_vec_env(lambda: gym.make("Reach-v0"), n_envs=1, seed=1000)
+    mean_reward, std_reward = evaluate_policy(model, eval_env, n_eval_episodes=EPISODES, deterministic=True)
     print(f"Reach-v0 after {model.num_timesteps} steps: mean reward {mean_reward:.1f} +/- {std_reward:.1f}")
+    OUTPUT.mkdir(parents=True, exist_ok=True)
     model.save(OUTPUT / "hmfp_reach")
 
 

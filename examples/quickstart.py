@@ -3,9 +3,9 @@ Quickstart: train HMFP on Pendulum-v1, evaluate it, save it, load it back and pr
 
     python examples/quickstart.py
 
-Budget: ``HMFP_EXAMPLE_TIMESTEPS`` env steps (default 20,000: a few minutes on one CPU core, enough to
-swing the pendulum up), ``HMFP_EXAMPLE_EPISODES`` evaluation episodes (default 10). The model is saved to
-``$HMFP_EXAMPLE_OUTPUT/quickstart/hmfp_pendulum.zip`` (default folder: ``runs/examples``).
+Budget: ``HMFP_EXAMPLE_TIMESTEPS`` env steps (default 20,000: about a minute on one CPU core, enough
+to swing the pendulum up and hold it), ``HMFP_EXAMPLE_EPISODES`` evaluation episodes (default 10). The
+model is saved to ``$HMFP_EXAMPLE_OUTPUT/quickstart/hmfp_pendulum.zip`` (default folder ``runs/examples``).
 """
 
 import os

@@ -26,6 +26,7 @@ def main() -> None:
     env = make_vec_env("Pendulum-v1", n_envs=4, seed=0)
     model = HMFP("MlpPolicy", env, n_steps=256, gamma=0.98, learning_starts=1000, n_off_policy_updates=256, seed=0)
     model.learn(TIMESTEPS // 2)
+    OUTPUT.mkdir(parents=True, exist_ok=True)
     model.save(OUTPUT / "hmfp_pendulum")
     model.save_replay_buffer(OUTPUT / "replay_buffer")
     stopped_at, stored = model.num_timesteps, model.replay_buffer.size() * model.n_envs

@@ -9,8 +9,8 @@ final evaluations of the last and the best model, resumable folders (run it agai
 skipped). The same with the command line (see docs/guide/benchmark.md)::
 
     python -m sb3_hmfp.benchmark --env Pendulum-v1 --algos hmfp ppo --seeds 0 1 2 --n-timesteps 20000 \\
-        --eval-freq 5000 --eval-episodes 10 --final-eval-episodes 100 --n-jobs 2 --output runs/examples/benchmark
-    python -m sb3_hmfp.benchmark report runs/examples/benchmark
+        --eval-freq 5000 --eval-episodes 10 --final-eval-episodes 100 --n-jobs 2 --output runs/examples/benchmark_20000
+    python -m sb3_hmfp.benchmark report runs/examples/benchmark_20000
 
 Budget: ``HMFP_EXAMPLE_TIMESTEPS`` per run (default 20,000), ``HMFP_EXAMPLE_SEEDS`` (default "0 1 2"),
 ``HMFP_EXAMPLE_EPISODES`` per periodic evaluation (default 10; the final ones use ten times as many).
@@ -20,6 +20,7 @@ Output: ``$HMFP_EXAMPLE_OUTPUT/benchmark_<timesteps>`` (default ``runs/examples/
 
 import os
 import pathlib
+import re
 
 from sb3_hmfp.benchmark.report import write_report
 from sb3_hmfp.benchmark.suite import make_specs, run_suite
@@ -42,9 +43,10 @@ def main() -> None:
         final_eval_episodes=10 * EPISODES,
         threshold=None,  # None: the env's default (-200 for Pendulum-v1)
     )
-    run_suite(OUTPUT, specs, n_jobs=min(2, os.cpu_count() or 1), command="examples/side_by_side_benchmark.py")
-    report = write_report(OUTPUT)
-    print("\n".join(line for line in report.splitlines() if line.startswith("|")))
+    run_suite(OUTPUT, specs, n_jobs=min(2, os.cpu_count() or 1), command=f"HMFP_EXAMPLE_TIMESTEPS={TIMESTEPS} python examples/side_by_side_benchmark.py")
+    report = write_report(OUTPUT)  # report.md, summary.json and the figures, from the runs' folders
+    # The report's tables (per algorithm, then per run), without the protocol text around them.
+    print("\n\n".join(table.strip() for table in re.findall(r"(?m)^(?:\|.*\n)+", report)))
     print(f"Full report: {OUTPUT / 'report.md'}")
 
 

@@ -38,7 +38,7 @@ def number(pattern: str, text: str) -> float:
 def check_quickstart(out: pathlib.Path, stdout: str) -> None:
     number(r"Evaluation after (\d+) steps: mean reward -?[\d.]+ \+/- [\d.]+", stdout)
     assert "action for the first observation" in stdout
-    assert HMFP.load(out / "quickstart" / "hmfp_pendulum.zip").num_timesteps == 1024
+    assert HMFP.load(out / "quickstart" / "hmfp_pendulum.zip").num_timesteps >= int(TINY["HMFP_EXAMPLE_TIMESTEPS"])
 
 
 def check_callbacks(out: pathlib.Path, stdout: str) -> None:
@@ -82,7 +82,7 @@ def check_optuna(out: pathlib.Path, stdout: str) -> None:
 
 
 def check_benchmark(out: pathlib.Path, stdout: str) -> None:
-    folder = out / "benchmark_1024"
+    folder = out / f"benchmark_{TINY['HMFP_EXAMPLE_TIMESTEPS']}"
     assert (folder / "report.md").is_file() and (folder / "returns.png").is_file()
     summary = json.loads((folder / "summary.json").read_text())
     assert set(summary["algos"]) == {"hmfp", "ppo"}

@@ -13,14 +13,14 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import DictReplayBuffer, NStepReplayBuffer, ReplayBuffer, RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ConvertCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
-from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, get_parameters_by_name, polyak_update, update_learning_rate
 from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
 from torch.nn import functional as F
 
-from sb3_hmfp.hmfp.policies import MU_BOUNDS, CnnPolicy, HMFPPolicy, MlpPolicy, MultiInputPolicy
+from sb3_hmfp.hmfp.policies import MU_BOUNDS, CnnPolicy, HMFPPolicy, MlpPolicy, MultiInputPolicy, hmfp_policy_class
 
 SelfHMFP = TypeVar("SelfHMFP", bound="HMFP")
 
@@ -61,7 +61,8 @@ class HMFP(PPO):
     is regressed to r + gamma (1 - d) Q_targ(s', mu_targ(s')) and the *same* actor's mean mu_theta(s)
     ascends Q(s, mu_theta(s)). TD3's twin critics, target smoothing and delayed actor updates are options.
 
-    :param policy: The policy model to use (MlpPolicy, CnnPolicy, MultiInputPolicy, ...)
+    :param policy: The policy model to use (MlpPolicy, CnnPolicy, MultiInputPolicy), or any SB3
+        ``ActorCriticPolicy`` subclass (a PPO policy of one's own), which gets HMFP's Q-critic and targets beside it
     :param env: The environment to learn from (if registered in Gym, can be str); needs a ``Box`` action space
     :param learning_rate: PPO's learning rate (actor and value head), a float or a schedule of the
         remaining progress (1 -> 0). The paper's actor learning rate.
@@ -125,7 +126,7 @@ class HMFP(PPO):
 
     def __init__(
         self,
-        policy: str | type[HMFPPolicy],
+        policy: str | type[ActorCriticPolicy],
         env: GymEnv | str,
         learning_rate: float | Schedule = 1e-3,
         n_steps: int = 2048,
@@ -169,6 +170,8 @@ class HMFP(PPO):
         _init_setup_model: bool = True,
     ):
         _check_hyperparameters(locals())
+        if not isinstance(policy, str):
+            policy = hmfp_policy_class(policy)  # a PPO user's own ActorCriticPolicy gets HMFP's critic part
         policy_kwargs = dict(policy_kwargs or {})
         if policy_kwargs.setdefault("n_critics", n_critics) != n_critics:
             raise ValueError(

@@ -7,7 +7,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import ActorCriticPolicy, ContinuousCritic
 from stable_baselines3.common.preprocessing import preprocess_obs
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor, NatureCNN
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor, MlpExtractor, NatureCNN
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
@@ -89,13 +89,35 @@ class DeterministicActor(nn.Module):
         return self.action_net(self.policy_net(features))
 
 
+class ActorLatent(nn.Module):
+    """
+    The actor branch of any ``mlp_extractor`` (``forward_actor``), as a module: a custom extractor of a user's
+    ``ActorCriticPolicy`` need not have a ``policy_net`` attribute. SB3's own ``MlpExtractor`` is not wrapped:
+    its ``policy_net`` is used directly, so that the target actor does not copy the value branch.
+
+    :param mlp_extractor: the policy's ``mlp_extractor``
+    """
+
+    def __init__(self, mlp_extractor: nn.Module):
+        super().__init__()
+        self.mlp_extractor = mlp_extractor
+
+    def forward(self, features: th.Tensor) -> th.Tensor:
+        return self.mlp_extractor.forward_actor(features)
+
+
 class HMFPPolicy(ActorCriticPolicy):
     """
     Policy class for HMFP: SB3's ``ActorCriticPolicy`` (Gaussian actor + value head, trained by PPO)
     plus a Q-critic (``ContinuousCritic``, one or more Q-networks), a target critic and a target
     deterministic actor, all trained by the off-policy (DDPG/TD3) update.
 
-    Takes every argument of ``ActorCriticPolicy``, with two additions:
+    Takes every argument of ``ActorCriticPolicy``, with two additions, and one different default:
+    ``share_features_extractor=False``, so that the actor and the value head have features extractors of
+    their own (as SB3's TD3 gives its critic one): the DPG step, which moves the actor's features extractor,
+    then never moves the value head's features. It only matters for extractors with weights (``CnnPolicy``,
+    ``MultiInputPolicy`` with images, a custom ``features_extractor_class``); ``share_features_extractor=True``
+    shares one as PPO does, and the DPG step then moves the value head's features too.
 
     :param net_arch: as for ``ActorCriticPolicy``; a dict may also name ``qf`` (the critic's hidden
         layers, default ``[400, 300]``); a plain list sets ``pi``, ``vf`` and ``qf`` alike.
@@ -121,6 +143,7 @@ class HMFPPolicy(ActorCriticPolicy):
             raise ValueError(f"n_critics must be >= 1, got {n_critics}")
         self.n_critics = n_critics
         self.critic_activation_fn = critic_activation_fn
+        kwargs.setdefault("share_features_extractor", False)
         if isinstance(net_arch, dict):
             self.qf_arch = list(net_arch.get("qf", DEFAULT_QF_ARCH))
         elif isinstance(net_arch, list) and not (net_arch and isinstance(net_arch[0], dict)):
@@ -164,9 +187,11 @@ class HMFPPolicy(ActorCriticPolicy):
 
     def _online_deterministic_actor(self) -> DeterministicActor:
         # A view over the online modules (not registered, so no parameter is stored twice).
-        return DeterministicActor(
-            self.pi_features_extractor, self.mlp_extractor.policy_net, self.action_net, self.normalize_images
-        )
+        if isinstance(self.mlp_extractor, MlpExtractor):
+            latent_pi: nn.Module = self.mlp_extractor.policy_net
+        else:
+            latent_pi = ActorLatent(self.mlp_extractor)
+        return DeterministicActor(self.pi_features_extractor, latent_pi, self.action_net, self.normalize_images)
 
     def deterministic_actor_parameters(self) -> list[nn.Parameter]:
         """Parameters of mu_theta(s) (the actor's mean, without ``log_std``), in the target actor's order."""
@@ -208,6 +233,33 @@ class HMFPPolicy(ActorCriticPolicy):
 
 
 MlpPolicy = HMFPPolicy
+
+
+def hmfp_policy_class(policy_class: type[ActorCriticPolicy]) -> type[HMFPPolicy]:
+    """
+    The HMFP policy for an ``ActorCriticPolicy`` subclass: the class itself if it is an ``HMFPPolicy``, otherwise
+    a class combining HMFP's critic part with it (``HMFPPolicy`` first in the MRO), so that a PPO user's own
+    policy (custom ``mlp_extractor``, features extractor, heads) trains with HMFP and the same ``policy_kwargs``.
+
+    :raises TypeError: for a class that is no ``ActorCriticPolicy`` (HMFP's actor is PPO's Gaussian policy)
+    """
+    if not (isinstance(policy_class, type) and issubclass(policy_class, ActorCriticPolicy)):
+        raise TypeError(f"HMFP's policy must be an ActorCriticPolicy subclass (as PPO's), got {policy_class!r}")
+    if issubclass(policy_class, HMFPPolicy):
+        return policy_class
+    combined = _COMBINED.get(policy_class)
+    if combined is None:
+        combined = type(
+            f"HMFP{policy_class.__name__}",
+            (HMFPPolicy, policy_class),
+            {"__module__": __name__, "__doc__": f"{policy_class.__name__} with HMFP's Q-critic and target networks."},
+        )
+        _COMBINED[policy_class] = combined
+    return combined
+
+
+#: The combined classes made so far, so that one user class always maps to the same HMFP class.
+_COMBINED: dict[type[ActorCriticPolicy], type[HMFPPolicy]] = {}
 
 
 class CnnPolicy(HMFPPolicy):
