@@ -140,3 +140,51 @@ def test_cnn_policy_value_features_move_only_when_shared_on_purpose(share):
     model._train_off_policy()
     moved = any(not th.equal(v, p) for v, p in zip(value_features, model.policy.vf_features_extractor.parameters()))
     assert moved is share
+
+
+def trained_ppo(env) -> "PPO":
+    from stable_baselines3 import PPO
+
+    ppo = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=2, clip_range=0.15, ent_coef=0.01, seed=0)
+    return ppo.learn(256)
+
+
+def test_from_ppo_carries_the_actor_value_head_optimiser_statistics_and_steps():
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    ppo = trained_ppo(VecNormalize(make_vec_env("Pendulum-v1", n_envs=2, seed=0)))
+    model = HMFP.from_ppo(ppo, n_off_policy_updates=4, learning_starts=64, off_policy_batch_size=32)
+    assert model.get_vec_normalize_env() is ppo.get_vec_normalize_env()  # statistics go on being updated
+    assert (model.n_steps, model.batch_size, model.n_epochs, model.ent_coef) == (64, 32, 2, 0.01)
+    assert model.clip_range(1.0) == pytest.approx(0.15)
+    assert model.num_timesteps == ppo.num_timesteps == 256
+    observations = th.as_tensor(np.stack([ppo.observation_space.sample() for _ in range(8)]))
+    with th.no_grad():
+        assert th.equal(model.policy.get_distribution(observations).distribution.mean, ppo.policy.get_distribution(observations).distribution.mean)
+        assert th.equal(model.policy.predict_values(observations), ppo.policy.predict_values(observations))
+        assert th.equal(model.policy.log_std, ppo.policy.log_std)
+        # The target actor starts as the actor PPO trained, not as a fresh network.
+        assert th.allclose(model.policy.actor_target(observations), model.policy._online_deterministic_actor()(observations))
+    ppo_adam, hmfp_adam = ppo.policy.optimizer.state_dict(), model.policy.optimizer.state_dict()
+    assert ppo_adam["param_groups"][0]["params"] == hmfp_adam["param_groups"][0]["params"]
+    for key, state in ppo_adam["state"].items():
+        assert th.equal(state["exp_avg"], hmfp_adam["state"][key]["exp_avg"])
+    assert model.replay_buffer.size() == 0
+    model.learn(256, reset_num_timesteps=False)
+    assert model.num_timesteps == 512 and model._n_off_policy_updates > 0
+
+
+def test_from_a_saved_ppo_with_its_statistics_file(tmp_path):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    ppo = trained_ppo(VecNormalize(make_vec_env("Pendulum-v1", n_envs=2, seed=0)))
+    ppo.save(tmp_path / "ppo.zip")
+    ppo.get_vec_normalize_env().save(str(tmp_path / "vecnormalize.pkl"))
+    model = HMFP.from_ppo(tmp_path / "ppo.zip", env=make_vec_env("Pendulum-v1", n_envs=2), vec_normalize=tmp_path / "vecnormalize.pkl", **SMALL)
+    np.testing.assert_array_equal(model.get_vec_normalize_env().obs_rms.mean, ppo.get_vec_normalize_env().obs_rms.mean)
+    model.learn(128, reset_num_timesteps=False)
+    without_env = HMFP.from_ppo(tmp_path / "ppo.zip", **SMALL)  # no env yet: set it before learning
+    without_env.set_env(make_vec_env("Pendulum-v1", n_envs=2))
+    without_env.learn(128)

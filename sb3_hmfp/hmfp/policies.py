@@ -5,7 +5,12 @@ from typing import Any
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import ActorCriticPolicy, ContinuousCritic
+from stable_baselines3.common.policies import (
+    ActorCriticCnnPolicy,
+    ActorCriticPolicy,
+    ContinuousCritic,
+    MultiInputActorCriticPolicy,
+)
 from stable_baselines3.common.preprocessing import preprocess_obs
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor, MlpExtractor, NatureCNN
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
@@ -235,31 +240,6 @@ class HMFPPolicy(ActorCriticPolicy):
 MlpPolicy = HMFPPolicy
 
 
-def hmfp_policy_class(policy_class: type[ActorCriticPolicy]) -> type[HMFPPolicy]:
-    """
-    The HMFP policy for an ``ActorCriticPolicy`` subclass: the class itself if it is an ``HMFPPolicy``, otherwise
-    a class combining HMFP's critic part with it (``HMFPPolicy`` first in the MRO), so that a PPO user's own
-    policy (custom ``mlp_extractor``, features extractor, heads) trains with HMFP and the same ``policy_kwargs``.
-
-    :raises TypeError: for a class that is no ``ActorCriticPolicy`` (HMFP's actor is PPO's Gaussian policy)
-    """
-    if not (isinstance(policy_class, type) and issubclass(policy_class, ActorCriticPolicy)):
-        raise TypeError(f"HMFP's policy must be an ActorCriticPolicy subclass (as PPO's), got {policy_class!r}")
-    if issubclass(policy_class, HMFPPolicy):
-        return policy_class
-    combined = _COMBINED.get(policy_class)
-    if combined is None:
-        combined = type(
-            f"HMFP{policy_class.__name__}",
-            (HMFPPolicy, policy_class),
-            {"__module__": __name__, "__doc__": f"{policy_class.__name__} with HMFP's Q-critic and target networks."},
-        )
-        _COMBINED[policy_class] = combined
-    return combined
-
-
-#: The combined classes made so far, so that one user class always maps to the same HMFP class.
-_COMBINED: dict[type[ActorCriticPolicy], type[HMFPPolicy]] = {}
 
 
 class CnnPolicy(HMFPPolicy):
@@ -274,3 +254,33 @@ class MultiInputPolicy(HMFPPolicy):
 
     def __init__(self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = CombinedExtractor, **kwargs: Any):
         super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+
+
+def hmfp_policy_class(policy_class: type[ActorCriticPolicy]) -> type[HMFPPolicy]:
+    """
+    The HMFP policy for an ``ActorCriticPolicy`` subclass: the class itself if it is an ``HMFPPolicy``, otherwise
+    a class combining HMFP's critic part with it (``HMFPPolicy`` first in the MRO), so that a PPO user's own
+    policy (custom ``mlp_extractor``, features extractor, heads) trains with HMFP and the same ``policy_kwargs``.
+
+    :raises TypeError: for a class that is no ``ActorCriticPolicy`` (HMFP's actor is PPO's Gaussian policy)
+    """
+    if not (isinstance(policy_class, type) and issubclass(policy_class, ActorCriticPolicy)):
+        raise TypeError(f"HMFP's policy must be an ActorCriticPolicy subclass (as PPO's), got {policy_class!r}")
+    if issubclass(policy_class, HMFPPolicy):
+        return policy_class
+    same = {ActorCriticPolicy: MlpPolicy, ActorCriticCnnPolicy: CnnPolicy, MultiInputActorCriticPolicy: MultiInputPolicy}
+    if policy_class in same:  # PPO's own MlpPolicy, CnnPolicy, MultiInputPolicy: HMFP's of the same name
+        return same[policy_class]
+    combined = _COMBINED.get(policy_class)
+    if combined is None:
+        combined = type(
+            f"HMFP{policy_class.__name__}",
+            (HMFPPolicy, policy_class),
+            {"__module__": __name__, "__doc__": f"{policy_class.__name__} with HMFP's Q-critic and target networks."},
+        )
+        _COMBINED[policy_class] = combined
+    return combined
+
+
+#: The combined classes made so far, so that one user class always maps to the same HMFP class.
+_COMBINED: dict[type[ActorCriticPolicy], type[HMFPPolicy]] = {}
