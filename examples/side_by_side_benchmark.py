@@ -43,7 +43,8 @@ def main() -> None:
         final_eval_episodes=10 * EPISODES,
         threshold=None,  # None: the env's default (-200 for Pendulum-v1)
     )
-    run_suite(OUTPUT, specs, n_jobs=min(2, os.cpu_count() or 1), command=f"HMFP_EXAMPLE_TIMESTEPS={TIMESTEPS} python examples/side_by_side_benchmark.py")
+    command = f"HMFP_EXAMPLE_TIMESTEPS={TIMESTEPS} python examples/side_by_side_benchmark.py"  # recorded in meta.json
+    run_suite(OUTPUT, specs, n_jobs=min(2, os.cpu_count() or 1), command=command)  # one process per run, 2 at a time
     report = write_report(OUTPUT)  # report.md, summary.json and the figures, from the runs' folders
     # The report's tables (per algorithm, then per run), without the protocol text around them.
     print("\n\n".join(table.strip() for table in re.findall(r"(?m)^(?:\|.*\n)+", report)))

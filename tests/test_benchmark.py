@@ -466,11 +466,24 @@ TIMED = [
 ]
 
 
+def short_update_config(folder: pathlib.Path) -> pathlib.Path:
+    """An HMFP Pendulum entry whose rollout and update take a fraction of a second, so that a budget of seconds
+    is cut between updates on a loaded machine too."""
+    import yaml
+
+    path = folder / "short_updates.yml"
+    entry = dict(policy="MlpPolicy", n_timesteps=100_000, n_envs=1, n_steps=64, batch_size=32, n_epochs=2, learning_starts=64,
+                 off_policy_batch_size=32, n_off_policy_updates=8, policy_kwargs="dict(net_arch=[32])")
+    path.write_text(yaml.safe_dump({"Pendulum-v1": entry}))
+    return path
+
+
 @pytest.fixture(scope="module")
 def timed_benchmark(tmp_path_factory):
     """On-policy (PPO), off-policy (TD3) and HMFP runs with a 6-second time budget, in one folder."""
     folder = tmp_path_factory.mktemp("timed") / "pendulum"
-    benchmark_main([*TIMED, "--algos", "hmfp", "ppo", "td3", "--n-jobs", "2", "--output", str(folder)])
+    config = short_update_config(folder.parent)
+    benchmark_main([*TIMED, "--algos", "hmfp", "ppo", "td3", "--n-jobs", "2", "--hmfp-config", str(config), "--output", str(folder)])
     return folder
 
 
@@ -532,7 +545,8 @@ def test_return_at_minutes_and_the_minute_grid():
 @pytest.mark.slow
 def test_time_budgeted_run_resumes_after_a_kill_without_exceeding_its_budget(tmp_path):
     folder = tmp_path / "bench"
-    options = [*TIMED, "--algos", "hmfp", "--time-budget", "0.2", "--output", str(folder)]
+    config = short_update_config(tmp_path)
+    options = [*TIMED, "--algos", "hmfp", "--time-budget", "0.2", "--hmfp-config", str(config), "--output", str(folder)]
     command = benchmark_command(*options)
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint_state = folder / "hmfp_seed0" / "checkpoint" / "state.json"

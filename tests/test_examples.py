@@ -1,6 +1,7 @@
 """Every script in examples/ runs, on a tiny budget, and produces what it is meant to produce."""
 
 import ast
+import csv
 import json
 import os
 import pathlib
@@ -21,7 +22,7 @@ EXAMPLES = sorted(EXAMPLES_DIR.glob("*.py"))
 TINY = {
     "HMFP_EXAMPLE_TIMESTEPS": "1024",
     "HMFP_EXAMPLE_EPISODES": "1",
-    "HMFP_EXAMPLE_TRIALS": "2",
+    "HMFP_EXAMPLE_TRIALS": "1",
     "HMFP_EXAMPLE_FRAMES": "3",
     "HMFP_EXAMPLE_SEEDS": "0",
 }
@@ -72,13 +73,20 @@ def check_custom_env(out: pathlib.Path, stdout: str) -> None:
 
 def check_optuna(out: pathlib.Path, stdout: str) -> None:
     number(r"Python sweep: best mean reward (-?[\d.]+)", stdout)
-    assert len((out / "optuna" / "python_sweep.csv").read_text().strip().splitlines()) == 1 + 2  # header + trials
+    trials = int(TINY["HMFP_EXAMPLE_TRIALS"])
+    assert len((out / "optuna" / "python_sweep.csv").read_text().strip().splitlines()) == 1 + trials  # header, trials
     journal = out / "optuna" / "zoo" / "optuna" / "hmfp_Pendulum-v1.log"
     storage = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(journal)))
-    trials = optuna.load_study(study_name="hmfp_Pendulum-v1", storage=storage).trials
-    assert len(trials) == 2 and all(trial.state.is_finished() for trial in trials)
+    zoo_trials = optuna.load_study(study_name="hmfp_Pendulum-v1", storage=storage).trials
+    assert len(zoo_trials) == trials and all(trial.state.is_finished() for trial in zoo_trials)
     assert list((out / "optuna" / "zoo" / "hmfp").glob("report_Pendulum-v1_*.csv")), "rl-zoo's sweep report"
-    assert number(r"CLI sweep: (\d+) trials", stdout) == 2
+    assert number(r"CLI sweep: (\d+) trials", stdout) == trials
+    # Equivalent sweeps: the same search space and sampler seed give the same first trial.
+    with open(out / "optuna" / "python_sweep.csv") as file:
+        first = next(csv.DictReader(file))
+    for name, value in zoo_trials[0].params.items():
+        cell = first[f"params_{name}"]
+        assert cell == str(value) or float(cell) == pytest.approx(value), name
 
 
 def check_benchmark(out: pathlib.Path, stdout: str) -> None:
