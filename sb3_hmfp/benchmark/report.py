@@ -420,6 +420,22 @@ def _iqm_band_by_minute(ax, entries: list[dict], label: str) -> None:
     ax.fill_between(minutes, low, high, alpha=0.2)
 
 
+def _label_return_axes(ax, xlabel: str) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("deterministic eval return")
+    ax.grid(alpha=0.3)
+    ax.legend()
+
+
+def _save_figure(fig, path: pathlib.Path) -> pathlib.Path:
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def figures(folder: pathlib.Path) -> list[pathlib.Path]:
     """Return-vs-steps and return-vs-wall-clock (mean ± std band per algorithm), and the paper's four panels per algorithm."""
     import matplotlib
@@ -436,16 +452,9 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
         _band(axes[0], entries, "timesteps", algo)
         _band(axes[1], entries, "train_seconds", algo)
     for ax, xlabel in zip(axes, ["env steps", "training wall-clock (s)"]):
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("deterministic eval return")
-        ax.grid(alpha=0.3)
-        ax.legend()
+        _label_return_axes(ax, xlabel)
     fig.suptitle(f"{env_id}: evaluation return (mean ± std over seeds)")
-    fig.tight_layout()
-    path = folder / "returns.png"
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    written.append(path)
+    written.append(_save_figure(fig, folder / "returns.png"))
 
     # The equal-compute view: every algorithm on one plot against training minutes, IQM with its 95% CI.
     fig, ax = plt.subplots(figsize=(8, 5))
@@ -454,16 +463,9 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
     threshold = meta["protocol"].get("threshold")
     if threshold is not None:
         ax.axhline(threshold, color="grey", ls="--", lw=0.8)
-    ax.set_xlabel("training wall-clock (minutes; evaluations not counted)")
-    ax.set_ylabel("deterministic eval return")
-    ax.grid(alpha=0.3)
-    ax.legend()
+    _label_return_axes(ax, "training wall-clock (minutes; evaluations not counted)")
     ax.set_title(f"{env_id}: evaluation return against training time (IQM over seeds, 95% CI)")
-    fig.tight_layout()
-    path = folder / "returns_by_minute.png"
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    written.append(path)
+    written.append(_save_figure(fig, folder / "returns_by_minute.png"))
 
     for algo, entries in runs.items():
         fig, axes = plt.subplots(2, 2, figsize=(12, 8))
