@@ -1,0 +1,131 @@
+"""What each option of the off-policy update computes, and the SB3 plumbing around it (save/load variants, set_env, modes)."""
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.env_util import make_vec_env
+from test_updates import filled_model
+
+from sb3_hmfp import HMFP
+from sb3_hmfp.hmfp.policies import HMFPPolicy
+
+
+def test_twin_critic_target_is_the_minimum_of_the_two_target_qs(monkeypatch):
+    model = filled_model(n_critics=2)
+    batch = model.replay_buffer.sample(32)
+    low, high = th.full((32, 1), -3.0), th.full((32, 1), 5.0)
+    monkeypatch.setattr(model.policy.critic_target, "forward", lambda obs, actions: (high, low))
+    target = batch.rewards + (1 - batch.dones) * model.gamma * low  # the smaller of the two
+    with th.no_grad():
+        expected = sum(th.nn.functional.mse_loss(q, target) for q in model.policy.critic(batch.observations, batch.actions))
+    assert model._update_critic(batch) == pytest.approx(expected.item(), rel=1e-6)
+
+
+def test_target_policy_noise_is_clipped_and_the_action_kept_in_bounds(monkeypatch):
+    model = filled_model(target_policy_noise=100.0, target_noise_clip=0.1)
+    batch = model.replay_buffer.sample(64)
+    seen = []
+    forward = model.policy.critic_target.forward
+    monkeypatch.setattr(model.policy.critic_target, "forward", lambda obs, actions: seen.append(actions) or forward(obs, actions))
+    model._update_critic(batch)
+    clean = model.policy.target_critic_action(batch.next_observations)
+    noisy = seen[0]
+    assert (noisy - clean).abs().max() <= 0.1 + 1e-6  # huge noise, clipped to target_noise_clip
+    assert (noisy - clean).abs().max() > 0.05  # and it was there
+    assert noisy.abs().max() <= 1.0
+
+
+def total_grad_norm(parameters) -> float:
+    return float(th.norm(th.stack([p.grad.norm() for p in parameters if p.grad is not None])))
+
+
+def test_off_policy_max_grad_norm_clips_both_steps():
+    model = filled_model(off_policy_max_grad_norm=1e-3)
+    batch = model.replay_buffer.sample(32)
+    model._update_critic(batch)
+    assert total_grad_norm(model.policy.critic.parameters()) <= 1e-3 * (1 + 1e-4)
+    model._update_actor(batch.observations)
+    assert total_grad_norm(model.policy.deterministic_actor_parameters()) <= 1e-3 * (1 + 1e-4)
+    unclipped = filled_model()
+    unclipped._update_critic(unclipped.replay_buffer.sample(32))
+    assert total_grad_norm(unclipped.policy.critic.parameters()) > 1e-3  # so the bound above did something
+
+
+def test_learning_rate_schedules_reach_the_off_policy_optimisers():
+    model = filled_model(actor_learning_rate=lambda progress: 1e-3 * progress, critic_learning_rate=lambda progress: 4e-3 * progress)
+    model.n_off_policy_updates = 2
+    model._current_progress_remaining = 0.25
+    model._train_off_policy()
+    assert model.policy.actor_optimizer.param_groups[0]["lr"] == pytest.approx(2.5e-4)
+    assert model.policy.critic.optimizer.param_groups[0]["lr"] == pytest.approx(1e-3)
+
+
+@pytest.mark.parametrize("mu_bound", ["tanh", "none"])
+def test_mu_bound_decides_the_action_the_actor_step_asks_q_about(mu_bound, monkeypatch):
+    model = filled_model(mu_bound=mu_bound)
+    observations = model.replay_buffer.sample(32).observations
+    # Push the actor's mean out of bounds, so that the bounds make a difference.
+    with th.no_grad():
+        model.policy.action_net.bias.fill_(5.0)
+    seen = []
+    q1 = model.policy.critic.q1_forward
+    monkeypatch.setattr(model.policy.critic, "q1_forward", lambda obs, actions: seen.append(actions.detach()) or q1(obs, actions))
+    model._update_actor(observations)
+    with th.no_grad():
+        scaled = model.policy._mean_to_critic_scale(model.policy._online_deterministic_actor()(observations))
+    # (the step moved the actor a little since; compare with a tolerance)
+    expected = th.tanh(scaled) if mu_bound == "tanh" else scaled
+    assert th.allclose(seen[0], expected, atol=0.05)
+    assert bool(seen[0].abs().max() > 1.0) == (mu_bound == "none")
+
+
+def test_policy_alone_saves_and_loads(tmp_path):
+    model = filled_model(n_critics=2)
+    model.policy.save(tmp_path / "policy.pth")
+    policy = HMFPPolicy.load(tmp_path / "policy.pth")
+    observations = np.stack([model.observation_space.sample() for _ in range(4)])
+    np.testing.assert_allclose(policy.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0])
+    assert len(policy.critic.q_networks) == 2
+    for online, loaded in zip(model.policy.critic_target.parameters(), policy.critic_target.parameters()):
+        assert th.equal(online, loaded)
+
+
+def test_set_env_keeps_the_replay_buffer_and_trains_on():
+    model = filled_model(n_off_policy_updates=2)
+    stored = model.replay_buffer.size()
+    model.set_env(make_vec_env("Pendulum-v1", n_envs=2, seed=7))
+    model.learn(128, reset_num_timesteps=False)
+    assert model.replay_buffer.size() == stored + 64  # the old transitions are kept, the new env's added
+
+
+def test_save_exclude_and_include(tmp_path):
+    model = filled_model(learning_starts=7)
+    model.save(tmp_path / "excluded.zip", exclude=["learning_starts"])
+    assert HMFP.load(tmp_path / "excluded.zip").learning_starts == 1000  # the constructor's default
+    model.save(tmp_path / "included.zip", include=["_n_off_policy_updates"])
+    assert HMFP.load(tmp_path / "included.zip").learning_starts == 7
+
+
+class ModeRecorder(th.nn.Module):
+    """A dropout layer that records, per module that owns it, whether it ran in training mode."""
+
+    def __init__(self, name: str, record: dict):
+        super().__init__()
+        self.name, self.record, self.dropout = name, record, th.nn.Dropout(0.1)
+
+    def forward(self, x):
+        self.record.setdefault(self.name, set()).add(self.training)
+        return self.dropout(x)
+
+
+def test_online_networks_train_and_targets_evaluate_in_the_off_policy_update():
+    model = filled_model(n_off_policy_updates=0)
+    record: dict = {}
+    model.policy.critic.q_networks[0].insert(0, ModeRecorder("critic", record))
+    model.policy.critic_target.q_networks[0].insert(0, ModeRecorder("critic_target", record))
+    model.policy.actor_target.policy_net.insert(0, ModeRecorder("actor_target", record))
+    model.policy.mlp_extractor.policy_net.insert(0, ModeRecorder("actor", record))
+    model.policy.set_training_mode(False)
+    model.n_off_policy_updates = 2
+    model._train_off_policy()
+    assert record == {"critic": {True}, "critic_target": {False}, "actor_target": {False}, "actor": {True}}
