@@ -16,7 +16,6 @@ import pathlib
 import re
 import time
 
-import gymnasium as gym
 import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
@@ -25,6 +24,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize, sync_envs_normalization
 
 from sb3_hmfp import HMFP
+from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, to_hmfp_kwargs
 
 
@@ -179,7 +179,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-progress-bar", action="store_true")
     parser.add_argument("-v", "--verbose", type=int, default=0)
     args = parser.parse_args(argv)
-    gym.make(args.env).close()  # fail early, with Gymnasium's own message, on an unknown env id
+    try:
+        check_env(args.env, [])
+        for flag, value in [
+            ("-n/--n-timesteps", args.n_timesteps),
+            ("--eval-freq", args.eval_freq),
+            ("--eval-episodes", args.eval_episodes),
+            ("--final-eval-episodes", args.final_eval_episodes),
+            ("--save-freq", args.save_freq),
+        ]:
+            check_positive(flag, value)
+    except UsageError as error:
+        raise SystemExit(f"error: {error}") from None
     np.set_printoptions(precision=3)
     train_walker(
         args.output or f"runs/{args.env}",

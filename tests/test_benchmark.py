@@ -84,12 +84,16 @@ def test_best_evaluated_model_is_kept_and_evaluated_on_fresh_episodes(tiny_bench
         first_best = int(np.argmax(curve["mean_return"]))
         assert result["best_eval_timesteps"] == int(curve["timesteps"][first_best])
         assert result["best_eval_return"] == pytest.approx(curve["mean_return"][first_best])
-        assert len(result["best_returns"]) == 2 and result["best_mean_return"] == pytest.approx(np.mean(result["best_returns"]))
+        assert len(result["best_returns"]) == 2 and result["best_mean_return"] == pytest.approx(
+            np.mean(result["best_returns"])
+        )
         # best/ holds the model as it was at that evaluation, not the latest one.
         saved = HMFP.load(tiny_benchmark / run / "best" / "model.zip") if run.startswith("hmfp") else None
         if saved is not None:
             assert saved.num_timesteps == result["best_eval_timesteps"]
-        assert json.loads((tiny_benchmark / run / "best" / "best.json").read_text())["timesteps"] == result["best_eval_timesteps"]
+        assert (
+            json.loads((tiny_benchmark / run / "best" / "best.json").read_text())["timesteps"] == result["best_eval_timesteps"]
+        )
     summary = json.loads((tiny_benchmark / "summary.json").read_text())
     bests = [json.loads((tiny_benchmark / f"hmfp_seed{s}" / "result.json").read_text())["best_mean_return"] for s in [0, 1]]
     assert summary["algos"]["hmfp"]["best_model_iqm"] == pytest.approx(np.mean(bests))
@@ -104,10 +108,14 @@ def test_replication_table_sets_each_runs_figures_beside_the_papers(tiny_benchma
     script = pathlib.Path(__file__).resolve().parent.parent / "benchmarks" / "replication_table.py"
     out = subprocess.run(
         [sys.executable, str(script), "--paper-table", "1", "--replicated", str(tiny_benchmark)],
-        capture_output=True, text=True, check=True,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout
-    rewards = [np.max(np.genfromtxt(tiny_benchmark / f"hmfp_seed{s}" / "episodes.csv", delimiter=",", names=True)["reward"])
-               for s in [0, 1]]
+    rewards = [
+        np.max(np.genfromtxt(tiny_benchmark / f"hmfp_seed{s}" / "episodes.csv", delimiter=",", names=True)["reward"])
+        for s in [0, 1]
+    ]
     assert f"| max episode reward | +248.0 | {rewards[0]:+.1f} / {rewards[1]:+.1f} |" in out
     assert "| critic loss (last logged) | 0.00061 |" in out and "(seed0 / seed1)" in out
 
@@ -116,8 +124,24 @@ def test_best_model_survives_a_kill_between_checkpoint_and_copy(tmp_path):
     import shutil
 
     folder = tmp_path / "kill"
-    command = [*TINY[:3], "hmfp", "--seeds", "0", "--n-timesteps", "1024", "--eval-freq", "1024",
-               "--eval-episodes", "1", "--final-eval-episodes", "1", "--refresh", "1", "--output", str(folder)]
+    command = [
+        *TINY[:3],
+        "hmfp",
+        "--seeds",
+        "0",
+        "--n-timesteps",
+        "1024",
+        "--eval-freq",
+        "1024",
+        "--eval-episodes",
+        "1",
+        "--final-eval-episodes",
+        "1",
+        "--refresh",
+        "1",
+        "--output",
+        str(folder),
+    ]
     benchmark_main(command)
     run = folder / "hmfp_seed0"
     first = json.loads((run / "result.json").read_text())
@@ -142,8 +166,26 @@ def test_best_model_is_evaluated_with_its_own_normalisation(tmp_path):
 
     # The walker entry normalises observations; 8 envs x 256 steps is one rollout, before learning_starts.
     folder = tmp_path / "walker"
-    benchmark_main(["--env", "BipedalWalker-v3", "--algos", "hmfp", "--seeds", "0", "--n-timesteps", "2048",
-                    "--eval-freq", "2048", "--eval-episodes", "1", "--final-eval-episodes", "1", "--output", str(folder)])
+    benchmark_main(
+        [
+            "--env",
+            "BipedalWalker-v3",
+            "--algos",
+            "hmfp",
+            "--seeds",
+            "0",
+            "--n-timesteps",
+            "2048",
+            "--eval-freq",
+            "2048",
+            "--eval-episodes",
+            "1",
+            "--final-eval-episodes",
+            "1",
+            "--output",
+            str(folder),
+        ]
+    )
     run = folder / "hmfp_seed0"
     result = json.loads((run / "result.json").read_text())
     agent = HMFP.load(run / "best" / "model.zip")
@@ -160,8 +202,24 @@ def test_episode_budget_ends_runs_and_counts_as_finished(tmp_path):
 
     folder = tmp_path / "episodes"
     # HMFP's Pendulum entry: 4 envs whose 200-step episodes end together, 256-step rollouts.
-    command = [*TINY[:3], "hmfp", "--seeds", "0", "--n-timesteps", "100000", "--max-episodes", "3",
-               "--eval-freq", "512", "--eval-episodes", "1", "--final-eval-episodes", "1", "--refresh", "1"]
+    command = [
+        *TINY[:3],
+        "hmfp",
+        "--seeds",
+        "0",
+        "--n-timesteps",
+        "100000",
+        "--max-episodes",
+        "3",
+        "--eval-freq",
+        "512",
+        "--eval-episodes",
+        "1",
+        "--final-eval-episodes",
+        "1",
+        "--refresh",
+        "1",
+    ]
     benchmark_main([*command, "--output", str(folder)])
     result = json.loads((folder / "hmfp_seed0" / "result.json").read_text())
     # The step all four envs ended their first episode, between two evaluations (at 512 and 1024).
@@ -169,7 +227,9 @@ def test_episode_budget_ends_runs_and_counts_as_finished(tmp_path):
     stamp = os.path.getmtime(folder / "hmfp_seed0" / "result.json")
     benchmark_main([*command, "--output", str(folder)])
     assert os.path.getmtime(folder / "hmfp_seed0" / "result.json") == stamp
-    assert progress_lines(folder, make_specs("Pendulum-v1", ["hmfp"], [0], 100_000, 512, 1, 1, None, None, 3))[0].endswith("done")
+    assert progress_lines(folder, make_specs("Pendulum-v1", ["hmfp"], [0], 100_000, 512, 1, 1, None, None, 3))[0].endswith(
+        "done"
+    )
 
 
 def test_report_gives_each_algorithms_best_evaluation_and_time_to_threshold(tiny_benchmark):
@@ -188,7 +248,9 @@ def test_report_gives_each_algorithms_best_evaluation_and_time_to_threshold(tiny
         assert row["threshold_median_seconds"] == (pytest.approx(np.median(seconds)) if seconds else None)
     report = (tiny_benchmark / "report.md").read_text()
     assert "best eval IQM" in report and "training minutes to -200" in report
-    longest = max(json.loads((tiny_benchmark / f"hmfp_seed{seed}" / "result.json").read_text())["wall_seconds"] for seed in [0, 1])
+    longest = max(
+        json.loads((tiny_benchmark / f"hmfp_seed{seed}" / "result.json").read_text())["wall_seconds"] for seed in [0, 1]
+    )
     assert summary["algos"]["hmfp"]["wall_minutes_max"] == pytest.approx(longest / 60)
     assert "longest run (wall-clock minutes)" in report and "wall-clock minutes to the threshold" in report
     assert f"`{json.loads((tiny_benchmark / 'meta.json').read_text())['commands'][0]['command']}`" in report
@@ -315,6 +377,10 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--time-budget", "0"], "--time-budget must be a positive"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--time-budget", "inf"], "--time-budget must be a positive"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-minutes", "-1"], "--eval-minutes must be a positive"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-freq", "0"], "--eval-freq must be a positive number, got 0"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-episodes", "0"], "--eval-episodes must be a positive"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "--seeds", "0", "1", "0"], "--seeds names 0 more than once"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "ppo", "hmfp"], "--algos names hmfp more than once"),
     ],
 )
 def test_bad_input(args, message, tmp_path, capsys):
@@ -376,8 +442,9 @@ def test_worker_with_another_protocol_than_the_study_is_refused(tmp_path):
     storage = str(tmp_path / "study.log")
     open_study(storage, "bench", make_specs("Pendulum-v1", ["hmfp", "ppo"], [0, 1], 2048, 1024, 1, 2, None))
     with pytest.raises(SystemExit, match=r"different command \(max_episodes: None there, 5 here"):
-        benchmark_main([*TINY, "--max-episodes", "5", "--storage", storage, "--study-name", "bench",
-                        "--output", str(tmp_path / "b")])
+        benchmark_main(
+            [*TINY, "--max-episodes", "5", "--storage", storage, "--study-name", "bench", "--output", str(tmp_path / "b")]
+        )
     assert not (tmp_path / "b" / "hmfp_seed0").exists()
 
 
@@ -433,14 +500,19 @@ def test_summarise_zoo_run_writes_the_curve_and_episode_figures_of_an_rl_zoo_run
     np.savez(log_dir / "evaluations.npz", timesteps=np.array([100, 200]), results=results, ep_lengths=np.ones((2, 2)))
     out = subprocess.run([sys.executable, str(script), str(log_dir), str(output)], capture_output=True, text=True, check=True)
 
-    assert [(row["timesteps"], row["mean_return"]) for row in read_csv(output / "eval_curve.csv")] == [(100, -6.0), (200, -2.0)]
+    assert [(row["timesteps"], row["mean_return"]) for row in read_csv(output / "eval_curve.csv")] == [
+        (100, -6.0),
+        (200, -2.0),
+    ]
     figures = json.loads((output / "training_episodes.json").read_text())
     assert figures["training_episodes"] == 6 and figures["env_steps_in_episodes"] == 60
     assert figures["max_episode_reward"] == pytest.approx(max(rewards), abs=1e-5)
     assert figures["max_100_episode_average"] is None and figures["last_100_episode_average"] is None  # < 100 episodes
     assert {p.name for p in (output / "raw").iterdir()} == {"0.monitor.csv", "1.monitor.csv", "evaluations.npz"}
     assert '"training_episodes": 6' in out.stdout
-    empty = subprocess.run([sys.executable, str(script), str(tmp_path / "nothing"), str(output)], capture_output=True, text=True)
+    empty = subprocess.run(
+        [sys.executable, str(script), str(tmp_path / "nothing"), str(output)], capture_output=True, text=True
+    )
     assert empty.returncode == 2 and "not an rl-zoo run folder" in empty.stderr
 
 
@@ -472,8 +544,18 @@ def short_update_config(folder: pathlib.Path) -> pathlib.Path:
     import yaml
 
     path = folder / "short_updates.yml"
-    entry = dict(policy="MlpPolicy", n_timesteps=100_000, n_envs=1, n_steps=64, batch_size=32, n_epochs=2, learning_starts=64,
-                 off_policy_batch_size=32, n_off_policy_updates=8, policy_kwargs="dict(net_arch=[32])")
+    entry = dict(
+        policy="MlpPolicy",
+        n_timesteps=100_000,
+        n_envs=1,
+        n_steps=64,
+        batch_size=32,
+        n_epochs=2,
+        learning_starts=64,
+        off_policy_batch_size=32,
+        n_off_policy_updates=8,
+        policy_kwargs="dict(net_arch=[32])",
+    )
     path.write_text(yaml.safe_dump({"Pendulum-v1": entry}))
     return path
 
@@ -483,7 +565,9 @@ def timed_benchmark(tmp_path_factory):
     """On-policy (PPO), off-policy (TD3) and HMFP runs with a 6-second time budget, in one folder."""
     folder = tmp_path_factory.mktemp("timed") / "pendulum"
     config = short_update_config(folder.parent)
-    benchmark_main([*TIMED, "--algos", "hmfp", "ppo", "td3", "--n-jobs", "2", "--hmfp-config", str(config), "--output", str(folder)])
+    benchmark_main(
+        [*TIMED, "--algos", "hmfp", "ppo", "td3", "--n-jobs", "2", "--hmfp-config", str(config), "--output", str(folder)]
+    )
     return folder
 
 
@@ -517,7 +601,9 @@ def test_report_of_a_mixed_on_and_off_policy_benchmark_has_the_equal_compute_tab
     for algo in ["hmfp", "ppo", "td3"]:
         assert set(summary["algos"][algo]["at_minutes"]) == {"0.025", "0.05", "0.075", "0.1"}
         ratio = summary["algos"][algo]["speed_vs_hmfp"]
-        assert ratio == pytest.approx(summary["algos"][algo]["steps_per_second"] / summary["algos"]["hmfp"]["steps_per_second"])
+        assert ratio == pytest.approx(
+            summary["algos"][algo]["steps_per_second"] / summary["algos"]["hmfp"]["steps_per_second"]
+        )
     assert (timed_benchmark / "returns_by_minute.png").exists()
 
 

@@ -4,6 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
+from stable_baselines3 import PPO
 from stable_baselines3.common.envs import FakeImageEnv
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
@@ -98,7 +99,13 @@ def round_trip(model: HMFP, path) -> HMFP:
         ("MlpPolicy", dict(net_arch=[])),
         (ActorCriticPolicy, dict(net_arch=dict(pi=[32], vf=[32]))),
     ],
-    ids=["custom mlp_extractor", "extractor without policy_net", "custom features extractor", "net_arch=[]", "plain ActorCriticPolicy"],
+    ids=[
+        "custom mlp_extractor",
+        "extractor without policy_net",
+        "custom features extractor",
+        "net_arch=[]",
+        "plain ActorCriticPolicy",
+    ],
 )
 def test_sb3_custom_policy_patterns_learn_save_and_load(policy, policy_kwargs, tmp_path):
     model = HMFP(policy, "Pendulum-v1", policy_kwargs=policy_kwargs, seed=0, **SMALL)
@@ -142,9 +149,7 @@ def test_cnn_policy_value_features_move_only_when_shared_on_purpose(share):
     assert moved is share
 
 
-def trained_ppo(env) -> "PPO":
-    from stable_baselines3 import PPO
-
+def trained_ppo(env) -> PPO:
     ppo = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=2, clip_range=0.15, ent_coef=0.01, seed=0)
     return ppo.learn(256)
 
@@ -161,7 +166,10 @@ def test_from_ppo_carries_the_actor_value_head_optimiser_statistics_and_steps():
     assert model.num_timesteps == ppo.num_timesteps == 256
     observations = th.as_tensor(np.stack([ppo.observation_space.sample() for _ in range(8)]))
     with th.no_grad():
-        assert th.equal(model.policy.get_distribution(observations).distribution.mean, ppo.policy.get_distribution(observations).distribution.mean)
+        assert th.equal(
+            model.policy.get_distribution(observations).distribution.mean,
+            ppo.policy.get_distribution(observations).distribution.mean,
+        )
         assert th.equal(model.policy.predict_values(observations), ppo.policy.predict_values(observations))
         assert th.equal(model.policy.log_std, ppo.policy.log_std)
         # The target actor starts as the actor PPO trained, not as a fresh network.
@@ -182,7 +190,9 @@ def test_from_a_saved_ppo_with_its_statistics_file(tmp_path):
     ppo = trained_ppo(VecNormalize(make_vec_env("Pendulum-v1", n_envs=2, seed=0)))
     ppo.save(tmp_path / "ppo.zip")
     ppo.get_vec_normalize_env().save(str(tmp_path / "vecnormalize.pkl"))
-    model = HMFP.from_ppo(tmp_path / "ppo.zip", env=make_vec_env("Pendulum-v1", n_envs=2), vec_normalize=tmp_path / "vecnormalize.pkl", **SMALL)
+    model = HMFP.from_ppo(
+        tmp_path / "ppo.zip", env=make_vec_env("Pendulum-v1", n_envs=2), vec_normalize=tmp_path / "vecnormalize.pkl", **SMALL
+    )
     np.testing.assert_array_equal(model.get_vec_normalize_env().obs_rms.mean, ppo.get_vec_normalize_env().obs_rms.mean)
     model.learn(128, reset_num_timesteps=False)
     without_env = HMFP.from_ppo(tmp_path / "ppo.zip", **SMALL)  # no env yet: set it before learning

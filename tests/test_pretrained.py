@@ -44,8 +44,20 @@ def test_evaluate_model_loads_the_model_and_statistics_it_is_given(tmp_path):
     model, stats = tmp_path / "model.zip", tmp_path / "stats.pkl"
     shutil.copy(AGENT_DIR / "hmfp_walker.zip", model)
     shutil.copy(AGENT_DIR / "vecnormalize.pkl", stats)
-    given = script.main(["--model", str(model), "--stats", str(stats), "--episodes", "1", "--seed", "0",
-                         "--output", str(tmp_path / "eval.json")])
+    given = script.main(
+        [
+            "--model",
+            str(model),
+            "--stats",
+            str(stats),
+            "--episodes",
+            "1",
+            "--seed",
+            "0",
+            "--output",
+            str(tmp_path / "eval.json"),
+        ]
+    )
     assert given["mean_return"] == pytest.approx(evaluate(episodes=1, seed=0)[0])
     assert json.loads((tmp_path / "eval.json").read_text())["returns"] == given["returns"]
     # an untrained model, with its own statistics, is the one evaluated: it does not walk
@@ -57,8 +69,18 @@ def test_evaluate_model_loads_the_model_and_statistics_it_is_given(tmp_path):
     env = VecNormalize(make_vec_env("BipedalWalker-v3", n_envs=1, seed=0), norm_reward=False)
     HMFP("MlpPolicy", env, n_steps=64, seed=0).save(tmp_path / "untrained.zip")
     env.save(str(tmp_path / "untrained.pkl"))
-    untrained = script.main(["--model", str(tmp_path / "untrained.zip"), "--stats", str(tmp_path / "untrained.pkl"),
-                             "--episodes", "1", "--seed", "0"])
+    untrained = script.main(
+        [
+            "--model",
+            str(tmp_path / "untrained.zip"),
+            "--stats",
+            str(tmp_path / "untrained.pkl"),
+            "--episodes",
+            "1",
+            "--seed",
+            "0",
+        ]
+    )
     assert untrained["mean_return"] < 100 < given["mean_return"]
     with pytest.raises(SystemExit):  # a model without its statistics would be evaluated on unnormalised input
         script.main(["--model", str(model), "--episodes", "1"])

@@ -39,7 +39,9 @@ def test_ci_tests_the_oldest_and_newest_python_that_the_package_claims():
     claim = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["requires-python"]
     oldest = claim.removeprefix(">=").split(",")[0]
     classifiers = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["classifiers"]
-    versions = sorted(c.rsplit(" :: ", 1)[1] for c in classifiers if re.fullmatch(r"Programming Language :: Python :: 3\.\d+", c))
+    versions = sorted(
+        c.rsplit(" :: ", 1)[1] for c in classifiers if re.fullmatch(r"Programming Language :: Python :: 3\.\d+", c)
+    )
     assert versions[0] == oldest
     ci = (ROOT / ".ci" / "run").read_text()
     assert re.search(rf"for version in {re.escape(oldest)} .*{re.escape(versions[-1])}; do", ci)

@@ -19,7 +19,9 @@ SMALL = dict(n_steps=64, batch_size=32, n_epochs=1, learning_starts=64, off_poli
     "n_envs, buffer_size, learning_starts, capacity",
     [(1, 5_000, 10_000, 5_000), (3, 1_000, 1_000, 999), (2, 1_000_000, 10**12, 1_000_000)],
 )
-def test_off_policy_updates_that_could_never_run_are_refused_naming_the_numbers(n_envs, buffer_size, learning_starts, capacity):
+def test_off_policy_updates_that_could_never_run_are_refused_naming_the_numbers(
+    n_envs, buffer_size, learning_starts, capacity
+):
     env = make_vec_env("Pendulum-v1", n_envs=n_envs)
     message = rf"learning_starts={learning_starts}.*holds at most {capacity} \(buffer_size={buffer_size} over n_envs={n_envs}"
     with pytest.raises(ValueError, match=message):
@@ -58,9 +60,13 @@ def test_n_step_buffer_gives_the_q_target_its_discounts():
     batch = model.replay_buffer.sample(64)
     assert batch.discounts is not None and not th.allclose(batch.discounts, th.full_like(batch.discounts, 0.9))
     with th.no_grad():
-        next_q = th.cat(model.policy.critic_target(batch.next_observations, model.policy.target_critic_action(batch.next_observations)), 1)
+        next_q = th.cat(
+            model.policy.critic_target(batch.next_observations, model.policy.target_critic_action(batch.next_observations)), 1
+        )
         target = batch.rewards + (1 - batch.dones) * batch.discounts * next_q.min(1, keepdim=True).values
-        expected = sum(th.nn.functional.mse_loss(q, target) for q in model.policy.critic(batch.observations, batch.actions)).item()
+        expected = sum(
+            th.nn.functional.mse_loss(q, target) for q in model.policy.critic(batch.observations, batch.actions)
+        ).item()
     assert model._update_critic(batch) == pytest.approx(expected, rel=1e-6)
 
 

@@ -1,4 +1,4 @@
-"""Each trap (docs/modules/hmfp.md, "Replay buffer contents") in feeding PPO's rollouts to the replay buffer, with a test that fails without its fix."""
+"""Each replay-buffer trap (docs/modules/hmfp.md, "Replay buffer contents"), with a test that fails without its fix."""
 
 import numpy as np
 import pytest

@@ -26,7 +26,9 @@ def test_target_policy_noise_is_clipped_and_the_action_kept_in_bounds(monkeypatc
     batch = model.replay_buffer.sample(64)
     seen = []
     forward = model.policy.critic_target.forward
-    monkeypatch.setattr(model.policy.critic_target, "forward", lambda obs, actions: seen.append(actions) or forward(obs, actions))
+    monkeypatch.setattr(
+        model.policy.critic_target, "forward", lambda obs, actions: seen.append(actions) or forward(obs, actions)
+    )
     model._update_critic(batch)
     clean = model.policy.target_critic_action(batch.next_observations)
     noisy = seen[0]
@@ -52,7 +54,9 @@ def test_off_policy_max_grad_norm_clips_both_steps():
 
 
 def test_learning_rate_schedules_reach_the_off_policy_optimisers():
-    model = filled_model(actor_learning_rate=lambda progress: 1e-3 * progress, critic_learning_rate=lambda progress: 4e-3 * progress)
+    model = filled_model(
+        actor_learning_rate=lambda progress: 1e-3 * progress, critic_learning_rate=lambda progress: 4e-3 * progress
+    )
     model.n_off_policy_updates = 2
     model._current_progress_remaining = 0.25
     model._train_off_policy()
@@ -69,7 +73,9 @@ def test_mu_bound_decides_the_action_the_actor_step_asks_q_about(mu_bound, monke
         model.policy.action_net.bias.fill_(5.0)
     seen = []
     q1 = model.policy.critic.q1_forward
-    monkeypatch.setattr(model.policy.critic, "q1_forward", lambda obs, actions: seen.append(actions.detach()) or q1(obs, actions))
+    monkeypatch.setattr(
+        model.policy.critic, "q1_forward", lambda obs, actions: seen.append(actions.detach()) or q1(obs, actions)
+    )
     model._update_actor(observations)
     with th.no_grad():
         scaled = model.policy._mean_to_critic_scale(model.policy._online_deterministic_actor()(observations))
@@ -84,7 +90,9 @@ def test_policy_alone_saves_and_loads(tmp_path):
     model.policy.save(tmp_path / "policy.pth")
     policy = HMFPPolicy.load(tmp_path / "policy.pth")
     observations = np.stack([model.observation_space.sample() for _ in range(4)])
-    np.testing.assert_allclose(policy.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0])
+    np.testing.assert_allclose(
+        policy.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
+    )
     assert len(policy.critic.q_networks) == 2
     for online, loaded in zip(model.policy.critic_target.parameters(), policy.critic_target.parameters()):
         assert th.equal(online, loaded)

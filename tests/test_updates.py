@@ -160,9 +160,7 @@ def test_the_ppo_step_after_off_policy_updates_is_sb3_ppos_step():
     hmfp._train_off_policy()
     assert hmfp._n_off_policy_updates >= 4
     assert all(p.grad is None or not p.grad.any() for p in hmfp.policy.critic.parameters())
-    hmfp.policy.optimizer = type(hmfp.policy.optimizer)(
-        hmfp.policy.optimizer.param_groups[0]["params"], lr=1e-3, eps=1e-5
-    )
+    hmfp.policy.optimizer = type(hmfp.policy.optimizer)(hmfp.policy.optimizer.param_groups[0]["params"], lr=1e-3, eps=1e-5)
     ppo = _ppo_twin(hmfp)
     for model, step in ((hmfp, hmfp._train_on_policy), (ppo, ppo.train)):
         model._current_progress_remaining = 1.0

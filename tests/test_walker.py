@@ -104,3 +104,19 @@ def test_project_config_builds_valid_models():
 def test_schedule_strings_become_schedules(tiny_config):
     kwargs = to_hmfp_kwargs(load_entry("Pendulum-v1", tiny_config))
     assert kwargs["learning_rate"](0.5) == pytest.approx(5e-4)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["-n", "-5"], "-n/--n-timesteps must be a positive number, got -5"),
+        (["--save-freq", "0"], "--save-freq must be a positive number, got 0"),
+        (["--eval-freq", "0"], "--eval-freq must be a positive number, got 0"),
+        (["--eval-episodes", "0"], "--eval-episodes must be a positive number"),
+        (["--env", "BipedalWalker-v9"], "unknown --env 'BipedalWalker-v9' (did you mean"),
+    ],
+)
+def test_bad_input_gets_one_line_and_trains_nothing(args, message, tmp_path):
+    with pytest.raises(SystemExit, match=message.replace("(", r"\(")):
+        main([*args, "--output", str(tmp_path / "run")])
+    assert not (tmp_path / "run").exists()

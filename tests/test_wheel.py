@@ -16,8 +16,18 @@ def installed_wheel(tmp_path_factory) -> pathlib.Path:
     """The project's wheel, built from the clone and installed (without dependencies) into a scratch folder."""
     scratch = tmp_path_factory.mktemp("wheel")
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(scratch / "dist"),
-         str(ROOT)],
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(scratch / "dist"),
+            str(ROOT),
+        ],
         check=True,
         capture_output=True,
     )
@@ -41,20 +51,50 @@ def run_installed(site: pathlib.Path, cwd: pathlib.Path, *args: str) -> subproce
 
 @pytest.mark.slow
 def test_wheel_runs_the_main_job_and_rl_zoo_training_from_outside_the_clone(installed_wheel, tmp_path):
-    where = run_installed(installed_wheel, tmp_path, "-c", "import sb3_hmfp, sb3_hmfp.config as c; print(sb3_hmfp.__file__, c.DEFAULT_HYPERPARAMS)")
+    where = run_installed(
+        installed_wheel,
+        tmp_path,
+        "-c",
+        "import sb3_hmfp, sb3_hmfp.config as c; print(sb3_hmfp.__file__, c.DEFAULT_HYPERPARAMS)",
+    )
     module, config = where.stdout.split()
     assert pathlib.Path(module).is_relative_to(installed_wheel) and pathlib.Path(config).is_relative_to(installed_wheel)
 
     job = run_installed(
-        installed_wheel, tmp_path, "-m", "sb3_hmfp.walker", "--env", "Pendulum-v1", "-n", "300", "--eval-freq", "300",
-        "--eval-episodes", "1", "--final-eval-episodes", "1", "--no-progress-bar",
+        installed_wheel,
+        tmp_path,
+        "-m",
+        "sb3_hmfp.walker",
+        "--env",
+        "Pendulum-v1",
+        "-n",
+        "300",
+        "--eval-freq",
+        "300",
+        "--eval-episodes",
+        "1",
+        "--final-eval-episodes",
+        "1",
+        "--no-progress-bar",
     )
     assert job.returncode == 0, job.stderr[-2000:]
     assert (tmp_path / "runs" / "Pendulum-v1" / "hmfp_Pendulum-v1.zip").exists()
 
     train = run_installed(
-        installed_wheel, tmp_path, "-m", "sb3_hmfp.train", "--algo", "hmfp", "--env", "Pendulum-v1", "-n", "300",
-        "--eval-freq", "-1", "-f", "logs",
+        installed_wheel,
+        tmp_path,
+        "-m",
+        "sb3_hmfp.train",
+        "--algo",
+        "hmfp",
+        "--env",
+        "Pendulum-v1",
+        "-n",
+        "300",
+        "--eval-freq",
+        "-1",
+        "-f",
+        "logs",
     )
     assert train.returncode == 0, train.stderr[-2000:]
     assert list((tmp_path / "logs" / "hmfp").glob("Pendulum-v1_*/Pendulum-v1.zip"))

@@ -201,8 +201,10 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
             ["--algo", "hmfp", "--env", "Pendulum-v1", "-optimize", "--storage", "postgresql://user:s3cret@127.0.0.1:1/db"],
             "--storage postgresql://user:***@127.0.0.1:1/db: cannot reach the database",
         ),
+        (["--algo", "hmfp", "--env", "Pendulum-v1", "-n", "-5"], "-n/--n-timesteps must be a positive number, got -5"),
+        (["--algo", "hmfp", "--env", "Pendulum-v1", "-optimize", "--n-trials", "0"], "--n-trials must be a positive number"),
     ],
-    ids=["algo", "env", "config-entry", "hyperparameter", "malformed-storage", "unreachable-database"],
+    ids=["algo", "env", "config-entry", "hyperparameter", "malformed-storage", "unreachable-database", "budget", "trials"],
 )
 def test_bad_input_gets_one_clear_line(args, message):
     result = run_cli(*args)
@@ -220,7 +222,8 @@ def test_password_moves_to_the_environment_only_for_postgresql(monkeypatch):
     assert move_password_to_environment("logs/optuna/study.log") == "logs/optuna/study.log"
     assert move_password_to_environment("sqlite:///study.db") == "sqlite:///study.db"
     assert "PGPASSWORD" not in os.environ
-    assert move_password_to_environment("postgresql://me:pw@db:5432/optuna") == "postgresql://me@db:5432/optuna"
+    # The driver is named (psycopg 3, which the zoo extra installs), whatever SQLAlchemy's default for postgresql://.
+    assert move_password_to_environment("postgresql://me:pw@db:5432/optuna") == "postgresql+psycopg://me@db:5432/optuna"
     assert os.environ["PGPASSWORD"] == "pw"
 
 

@@ -37,9 +37,7 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument("--algos", nargs="+", default=["hmfp", "ppo", "ddpg"], help="rl-zoo algorithm names")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--n-timesteps", type=int, required=True, help="training budget per run, in env steps")
-    parser.add_argument(
-        "--max-episodes", type=int, default=None, help="also stop each run after this many training episodes"
-    )
+    parser.add_argument("--max-episodes", type=int, default=None, help="also stop each run after this many training episodes")
     parser.add_argument(
         "--time-budget",
         type=float,

@@ -16,7 +16,7 @@ import time
 
 from sb3_hmfp.benchmark.runner import RunSpec, read_state, run
 from sb3_hmfp.benchmark.suite import check_folder, spec_from_dict
-from sb3_hmfp.zoo.cli import UsageError
+from sb3_hmfp.zoo.cli import UsageError, with_psycopg_driver
 
 #: Seconds between a running trial's heartbeats, and after which a silent one counts as failed.
 HEARTBEAT_SECONDS, GRACE_SECONDS = 60, 180
@@ -29,7 +29,7 @@ def _backend(storage: str):
     if storage.endswith(".log"):
         return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
     return optuna.storages.RDBStorage(
-        storage,
+        with_psycopg_driver(storage),
         heartbeat_interval=HEARTBEAT_SECONDS,
         grace_period=GRACE_SECONDS,
         failed_trial_callback=RetryFailedTrialCallback(max_retry=3),

@@ -327,8 +327,14 @@ def run_rows(folder: pathlib.Path) -> list[dict]:
             row["wall_minutes"] = wall / 60 if wall else None
             hit = result.get("threshold_wall_seconds")
             row["threshold_wall_minutes"] = None if hit is None else hit / 60
-            for key in ("final_mean_return", "final_std_return", "best_eval_timesteps", "best_eval_return",
-                        "best_mean_return", "best_std_return"):
+            for key in (
+                "final_mean_return",
+                "final_std_return",
+                "best_eval_timesteps",
+                "best_eval_return",
+                "best_mean_return",
+                "best_std_return",
+            ):
                 row[key] = result.get(key)
             if episodes:
                 row["max_episode_reward"] = max(e["reward"] for e in episodes)
@@ -362,7 +368,9 @@ def runs_table(rows: list[dict]) -> str:
             "—" if row["best_eval_timesteps"] is None else f"{row['best_eval_timesteps']:,}: {row['best_eval_return']:.1f}"
         )
         loss = row.get("critic_loss")
-        loss_text = "—" if loss is None else f"{loss:.3g}" + (" (value loss)" if row["critic_loss_key"] == "train/value_loss" else "")
+        loss_text = (
+            "—" if loss is None else f"{loss:.3g}" + (" (value loss)" if row["critic_loss_key"] == "train/value_loss" else "")
+        )
         lines.append(
             f"| {row['run']}{'' if row['finished'] else ' (unfinished)'} | {row['timesteps']:,} | {row['episodes']:,} | "
             f"{row['train_minutes']:.1f} | {_fmt(row['wall_minutes'])} | {_fmt(row['threshold_wall_minutes'])} | {pm(row['final_mean_return'], row['final_std_return'])} | {best_eval} | "

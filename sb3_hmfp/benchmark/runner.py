@@ -279,9 +279,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         if agent is None:
             agent, env = model, eval_env
             sync_envs_normalization(model.get_env(), eval_env)
-        returns, _ = evaluate_policy(
-            agent, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True
-        )
+        returns, _ = evaluate_policy(agent, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True)
         return float(np.mean(returns)), float(np.std(returns)), [float(r) for r in returns]
 
     def evaluate_best(n_episodes: int) -> tuple[float, float, list[float]] | None:

@@ -15,12 +15,20 @@ import sys
 import time
 from importlib import metadata
 
-from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, is_finished, run
-from sb3_hmfp.zoo.cli import UsageError, check_algo, check_config_entry, check_env, config_path
+from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, _write_json, is_finished, run
+from sb3_hmfp.checks import UsageError, check_distinct, check_env, check_positive
+from sb3_hmfp.zoo.cli import check_algo, check_config_entry, config_path
 
 #: What must be the same for two commands to share a results folder (budget, algos and seeds may grow).
 PROTOCOL_KEYS = (
-    "env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold", "config", "max_episodes", "eval_minutes"
+    "env_id",
+    "eval_freq",
+    "eval_episodes",
+    "final_eval_episodes",
+    "threshold",
+    "config",
+    "max_episodes",
+    "eval_minutes",
 )
 
 PACKAGES = ("sb3-hmfp", "stable-baselines3", "rl-zoo3", "torch", "gymnasium", "numpy", "optuna", "rliable", "box2d")
@@ -84,6 +92,15 @@ def make_specs(
     step budget; ``eval_minutes``: evaluate every so many training minutes too; see ``RunSpec``).
     """
     check_env(env_id, [])
+    for flag, value in [
+        ("--n-timesteps", n_timesteps),
+        ("--eval-freq", eval_freq),
+        ("--eval-episodes", eval_episodes),
+        ("--final-eval-episodes", final_eval_episodes),
+    ]:
+        check_positive(flag, value, allow_none=False)
+    check_distinct("--seeds", list(seeds))
+    check_distinct("--algos", list(algos))
     if max_episodes is not None and max_episodes < 1:
         raise UsageError(f"--max-episodes must be a positive number of training episodes, got {max_episodes}")
     if time_budget is not None and not 0 < time_budget < float("inf"):
@@ -154,7 +171,7 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
         }
     )
     meta["runs"] = sorted(set(meta.get("runs", [])) | {s.name for s in specs})
-    meta_path.write_text(json.dumps(meta, indent=1))
+    _write_json(meta_path, meta)  # atomically: a kill here leaves the previous meta.json
     return meta
 
 

@@ -337,7 +337,9 @@ class HMFP(PPO):
             return " ".join(repr(space).split())
 
         if loaded.observation_space != self.observation_space:
-            problems.append(f"observation space {one_line(loaded.observation_space)} (the model's: {one_line(self.observation_space)})")
+            problems.append(
+                f"observation space {one_line(loaded.observation_space)} (the model's: {one_line(self.observation_space)})"
+            )
         if loaded.action_space != self.action_space:
             problems.append(f"action space {one_line(loaded.action_space)} (the model's: {one_line(self.action_space)})")
         if self.env is not None and loaded.n_envs != self.n_envs:

@@ -240,8 +240,6 @@ class HMFPPolicy(ActorCriticPolicy):
 MlpPolicy = HMFPPolicy
 
 
-
-
 class CnnPolicy(HMFPPolicy):
     """HMFP policy for image observations (``NatureCNN`` features). Same arguments as ``HMFPPolicy``."""
 

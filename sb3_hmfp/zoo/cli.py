@@ -7,8 +7,6 @@ default, and turns rl-zoo's deep tracebacks on bad input into one clear line.
 """
 
 import argparse
-import difflib
-import importlib
 import inspect
 import os
 import pathlib
@@ -18,16 +16,12 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-import gymnasium as gym
 import yaml
 
 from sb3_hmfp import HMFP
+from sb3_hmfp.checks import UsageError, check_env, check_positive, close_matches
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, EXPERIMENT_KEYS
 from sb3_hmfp.zoo.registration import ALGO_NAME, register
-
-
-class UsageError(Exception):
-    """Bad input on the command line: its message is the one line shown to the user."""
 
 
 def command_line(prepare: Callable[[list[str]], list[str]], argv: list[str] | None) -> list[str]:
@@ -36,11 +30,6 @@ def command_line(prepare: Callable[[list[str]], list[str]], argv: list[str] | No
         return prepare(list(sys.argv[1:] if argv is None else argv))
     except UsageError as error:
         raise SystemExit(f"error: {error}") from None
-
-
-def _close_matches(word: str, choices: list[str]) -> str:
-    matches = difflib.get_close_matches(word, choices, n=3, cutoff=0.5)
-    return f" (did you mean {', '.join(repr(m) for m in matches)}?)" if matches else ""
 
 
 def hide_password(url: str) -> str:
@@ -58,14 +47,7 @@ def check_algo(algo: str) -> None:
 
     register()
     if algo not in ALGOS:
-        raise UsageError(f"unknown --algo {algo!r}{_close_matches(algo, list(ALGOS))}; known: {', '.join(sorted(ALGOS))}")
-
-
-def check_env(env_id: str, gym_packages: list[str]) -> None:
-    for module in gym_packages:
-        importlib.import_module(module)
-    if env_id not in gym.envs.registry:
-        raise UsageError(f"unknown --env {env_id!r}{_close_matches(env_id, list(gym.envs.registry))}")
+        raise UsageError(f"unknown --algo {algo!r}{close_matches(algo, list(ALGOS))}; known: {', '.join(sorted(ALGOS))}")
 
 
 def config_path(algo: str, conf_file: str | None) -> pathlib.Path | None:
@@ -92,7 +74,7 @@ def check_hmfp_hyperparams(overrides: dict[str, Any]) -> None:
     accepted |= EXPERIMENT_KEYS
     for name in overrides:
         if name not in accepted:
-            raise UsageError(f"-params: HMFP takes no hyperparameter {name!r}{_close_matches(name, sorted(accepted))}")
+            raise UsageError(f"-params: HMFP takes no hyperparameter {name!r}{close_matches(name, sorted(accepted))}")
 
 
 def default_storage(log_folder: str, algo: str, env_id: str) -> str:
@@ -119,6 +101,7 @@ def check_storage(storage: str) -> None:
             f"--storage {shown!r} is not a storage URL: use a journal file (path ending in .log), "
             "sqlite:///path.db or postgresql://user:password@host:port/database"
         ) from None
+    url = make_url(with_psycopg_driver(storage))
     connect_args = {"connect_timeout": 5} if url.get_backend_name() in ("postgresql", "mysql") else {}
     try:
         engine = create_engine(url, connect_args=connect_args)
@@ -135,6 +118,26 @@ def check_storage(storage: str) -> None:
     ensure_rdb_schema(storage)
 
 
+def with_psycopg_driver(storage: str) -> str:
+    """
+    A ``postgresql://`` URL with the driver named: ``postgresql+psycopg://``, the psycopg 3 driver that the ``zoo``
+    extra installs (SQLAlchemy before 2.1, the newest on Python 3.10, would pick psycopg2 for a bare
+    ``postgresql://``). Other storages are returned unchanged.
+    """
+    if "://" not in storage:
+        return storage
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
+    try:
+        url = make_url(storage)
+    except ArgumentError:
+        return storage
+    if url.drivername != "postgresql":
+        return storage
+    return url.set(drivername="postgresql+psycopg").render_as_string(hide_password=False)
+
+
 def move_password_to_environment(storage: str) -> str:
     """
     For a PostgreSQL URL with a password: put the password in ``PGPASSWORD`` (read by libpq) and return
@@ -145,6 +148,7 @@ def move_password_to_environment(storage: str) -> str:
 
     if "://" not in storage:  # a journal file: no password
         return storage
+    storage = with_psycopg_driver(storage)
     url = make_url(storage)
     if url.get_backend_name() != "postgresql" or url.password is None:
         return storage
@@ -162,7 +166,7 @@ def ensure_rdb_schema(storage: str, attempts: int = 10) -> None:
 
     for attempt in range(attempts):
         try:
-            optuna.storages.RDBStorage(storage).remove_session()
+            optuna.storages.RDBStorage(with_psycopg_driver(storage)).remove_session()
             return
         except (IntegrityError, ProgrammingError, OperationalError):
             if attempt == attempts - 1:
@@ -182,6 +186,8 @@ def _train_parser() -> argparse.ArgumentParser:
     parser.add_argument("-params", "--hyperparams", nargs="+", default=[])
     parser.add_argument("--gym-packages", nargs="+", default=[])
     parser.add_argument("-f", "--log-folder", default="logs")
+    parser.add_argument("-n", "--n-timesteps", type=int, default=-1)
+    parser.add_argument("--n-trials", type=int, default=500)
     return parser
 
 
@@ -195,7 +201,14 @@ def prepare_train_args(argv: list[str]) -> list[str]:
     register()
     if any(flag in argv for flag in ("-h", "--help")):
         return argv
-    args, _ = _train_parser().parse_known_args(argv)
+    try:
+        args, _ = _train_parser().parse_known_args(argv)
+    except SystemExit:
+        raise UsageError("bad arguments (see --help)") from None
+    if args.n_timesteps != -1:  # rl-zoo's "not given": the config's budget; 0 or less would silently mean that too
+        check_positive("-n/--n-timesteps", args.n_timesteps)
+    if args.optimize_hyperparameters:
+        check_positive("--n-trials", args.n_trials)
     check_algo(args.algo)
     check_env(args.env, args.gym_packages)
     path = config_path(args.algo, args.conf_file)

@@ -1,0 +1,41 @@
+"""
+Checks of command-line input shared by every entry point (the main job, the rl-zoo commands, the benchmark):
+each turns bad input into a ``UsageError`` whose message is the one line shown to the user. Needs only
+Gymnasium, so that the main job runs without the ``zoo`` extra.
+"""
+
+import difflib
+import importlib
+
+import gymnasium as gym
+
+
+class UsageError(Exception):
+    """Bad input on the command line: its message is the one line shown to the user."""
+
+
+def close_matches(word: str, choices: list[str]) -> str:
+    matches = difflib.get_close_matches(word, choices, n=3, cutoff=0.5)
+    return f" (did you mean {', '.join(repr(m) for m in matches)}?)" if matches else ""
+
+
+def check_positive(flag: str, value: float | None, allow_none: bool = True) -> None:
+    """Refuse a budget, frequency or count that is not a positive finite number (None: not given, if allowed)."""
+    if value is None and allow_none:
+        return
+    if value is None or not 0 < value < float("inf"):
+        raise UsageError(f"{flag} must be a positive number, got {value}")
+
+
+def check_distinct(flag: str, values: list) -> None:
+    """Refuse a list flag that names a value twice (it would be silently merged)."""
+    repeated = sorted({str(v) for v in values if values.count(v) > 1})
+    if repeated:
+        raise UsageError(f"{flag} names {', '.join(repeated)} more than once")
+
+
+def check_env(env_id: str, gym_packages: list[str]) -> None:
+    for module in gym_packages:
+        importlib.import_module(module)
+    if env_id not in gym.envs.registry:
+        raise UsageError(f"unknown --env {env_id!r}{close_matches(env_id, list(gym.envs.registry))}")
