@@ -201,10 +201,32 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
             ["--algo", "hmfp", "--env", "Pendulum-v1", "-optimize", "--storage", "postgresql://user:s3cret@127.0.0.1:1/db"],
             "--storage postgresql://user:***@127.0.0.1:1/db: cannot reach the database",
         ),
+        (
+            [
+                "--algo",
+                "hmfp",
+                "--env",
+                "Pendulum-v1",
+                "-optimize",
+                "--storage",
+                "postgresql://user@127.0.0.1:1/db?password=s3cret",
+            ],
+            "--storage postgresql://user@127.0.0.1:1/db?password=***: cannot reach the database",
+        ),
         (["--algo", "hmfp", "--env", "Pendulum-v1", "-n", "-5"], "-n/--n-timesteps must be a positive number, got -5"),
         (["--algo", "hmfp", "--env", "Pendulum-v1", "-optimize", "--n-trials", "0"], "--n-trials must be a positive number"),
     ],
-    ids=["algo", "env", "config-entry", "hyperparameter", "malformed-storage", "unreachable-database", "budget", "trials"],
+    ids=[
+        "algo",
+        "env",
+        "config-entry",
+        "hyperparameter",
+        "malformed-storage",
+        "unreachable-database",
+        "password-in-query",
+        "budget",
+        "trials",
+    ],
 )
 def test_bad_input_gets_one_clear_line(args, message):
     result = run_cli(*args)
@@ -225,10 +247,27 @@ def test_password_moves_to_the_environment_only_for_postgresql(monkeypatch):
     # The driver is named (psycopg 3, which the zoo extra installs), whatever SQLAlchemy's default for postgresql://.
     assert move_password_to_environment("postgresql://me:pw@db:5432/optuna") == "postgresql+psycopg://me@db:5432/optuna"
     assert os.environ["PGPASSWORD"] == "pw"
+    assert move_password_to_environment("postgresql://me@db/optuna?password=qpw&sslmode=require") == (
+        "postgresql+psycopg://me@db/optuna?sslmode=require"
+    )
+    assert os.environ["PGPASSWORD"] == "qpw"
+
+
+def test_a_storage_password_is_not_written_to_args_yml_without_a_sweep(tmp_path, monkeypatch):
+    from sb3_hmfp.zoo.cli import prepare_train_args
+
+    monkeypatch.delenv("PGPASSWORD", raising=False)
+    argv = prepare_train_args(["--algo", "hmfp", "--env", "Pendulum-v1", "--storage", "postgresql://me:s3cret@db/optuna"])
+    assert not any("s3cret" in arg for arg in argv)
+    assert os.environ["PGPASSWORD"] == "s3cret"
+    monkeypatch.delenv("PGPASSWORD")
 
 
 def test_hide_password():
     assert hide_password("postgresql://me:pw@db.example:5432/optuna") == "postgresql://me:***@db.example:5432/optuna"
+    assert hide_password("postgresql://me@db:5432/optuna?password=pw&sslmode=require") == (
+        "postgresql://me@db:5432/optuna?password=***&sslmode=require"
+    )
     assert hide_password("sqlite:///study.db") == "sqlite:///study.db"
 
 

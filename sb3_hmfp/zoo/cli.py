@@ -11,6 +11,7 @@ import inspect
 import os
 import pathlib
 import random
+import re
 import sys
 import time
 from collections.abc import Callable
@@ -32,13 +33,20 @@ def command_line(prepare: Callable[[list[str]], list[str]], argv: list[str] | No
         raise SystemExit(f"error: {error}") from None
 
 
+#: Query-string keys of a database URL that carry a password (libpq's and the drivers' names).
+PASSWORD_QUERY_KEYS = ("password", "passwd", "pwd")
+
+
 def hide_password(url: str) -> str:
-    """The storage URL with its password replaced by ``***`` (safe to print or log)."""
+    """The storage URL with its password replaced by ``***``, in the userinfo or the query string (safe to print or log)."""
     try:
         from sqlalchemy.engine import make_url
 
-        return make_url(url).render_as_string(hide_password=True)
+        parsed = make_url(url)
+        hidden = {key: "***" for key in parsed.query if key.lower() in PASSWORD_QUERY_KEYS}
+        return parsed.update_query_dict(hidden).render_as_string(hide_password=True).replace("%2A%2A%2A", "***")
     except Exception:
+        url = re.sub(rf"(?i)([?&](?:{'|'.join(PASSWORD_QUERY_KEYS)})=)[^&]*", r"\1***", url)
         return url if "@" not in url else url.split("://", 1)[0] + "://***@" + url.rsplit("@", 1)[1]
 
 
@@ -150,10 +158,12 @@ def move_password_to_environment(storage: str) -> str:
         return storage
     storage = with_psycopg_driver(storage)
     url = make_url(storage)
-    if url.get_backend_name() != "postgresql" or url.password is None:
+    in_query = [key for key in url.query if key.lower() in PASSWORD_QUERY_KEYS]
+    if url.get_backend_name() != "postgresql" or (url.password is None and not in_query):
         return storage
-    os.environ["PGPASSWORD"] = str(url.password)
-    return url._replace(password=None).render_as_string(hide_password=False)
+    password = url.password if url.password is not None else url.query[in_query[0]]
+    os.environ["PGPASSWORD"] = str(password if isinstance(password, str) else password[0])
+    return url._replace(password=None).difference_update_query(in_query).render_as_string(hide_password=False)
 
 
 def ensure_rdb_schema(storage: str, attempts: int = 10) -> None:
@@ -219,6 +229,9 @@ def prepare_train_args(argv: list[str]) -> list[str]:
         argv += ["--conf-file", str(DEFAULT_HYPERPARAMS)]
     if args.algo == ALGO_NAME:
         check_hmfp_hyperparams(dict(item.split(":", 1) for item in args.hyperparams if ":" in item))
+    if args.storage is not None and not args.optimize_hyperparameters:
+        # rl-zoo ignores it then, but writes every argument to args.yml: never with a password in it.
+        argv[argv.index(args.storage)] = move_password_to_environment(args.storage)
     if args.optimize_hyperparameters:
         if args.storage is None:
             argv += ["--storage", default_storage(args.log_folder, args.algo, args.env)]
