@@ -1,7 +1,13 @@
-"""Callbacks for HMFP and its peers: the paper's per-episode curves."""
+"""Callbacks for HMFP and its peers: the paper's per-episode curves, and the main job's checkpoints."""
+
+import json
+import os
+import pathlib
+import re
+import time
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
 #: BipedalWalker's observation[2] is 0.3 * hull_velocity_x * (VIEWPORT_W / SCALE) / FPS = 0.12 * v_x,
 #: with v_x the hull's horizontal velocity in Box2D world units (metres) per second.
@@ -80,3 +86,71 @@ class EpisodeMetricsCallback(BaseCallback):
             self.episodes.append(record)
             self._velocity_sums[i], self._velocity_max[i], self._steps[i] = 0.0, -np.inf, 0
         return True
+
+
+class RunCheckpointCallback(CheckpointCallback):
+    """
+    SB3's ``CheckpointCallback`` (model, replay buffer, VecNormalize statistics every ``save_freq`` calls) plus
+    what a resumed run needs to lose nothing: a manifest ``<prefix>_<steps>_steps.json``, written last and
+    atomically, which marks the checkpoint complete and holds the training time so far; and retention of the
+    newest ``keep`` complete checkpoints (older ones are deleted).
+
+    :param save_freq: checkpoint every this many calls (env steps of one env)
+    :param save_path: folder of the checkpoints
+    :param train_seconds_before: training time of the earlier pieces of a resumed run
+    :param keep: how many complete checkpoints to keep (>= 1)
+    :param name_prefix: file-name prefix, as for ``CheckpointCallback``
+    """
+
+    def __init__(
+        self, save_freq: int, save_path: str, train_seconds_before: float = 0.0, keep: int = 3, name_prefix: str = "hmfp"
+    ):
+        super().__init__(save_freq, save_path, name_prefix=name_prefix, save_replay_buffer=True, save_vecnormalize=True)
+        self.train_seconds_before = train_seconds_before
+        self.keep = keep
+        self.start = time.time()
+
+    def train_seconds(self) -> float:
+        """Training time of the whole run so far (this piece and the earlier ones)."""
+        return self.train_seconds_before + time.time() - self.start
+
+    def _on_step(self) -> bool:
+        saving = self.n_calls % self.save_freq == 0
+        super()._on_step()
+        if saving:
+            manifest = pathlib.Path(self._checkpoint_path(extension="json"))
+            write_json_atomically(manifest, {"timesteps": int(self.num_timesteps), "train_seconds": self.train_seconds()})
+            for steps in complete_checkpoints(pathlib.Path(self.save_path), self.name_prefix)[self.keep :]:
+                for path in checkpoint_files(pathlib.Path(self.save_path), self.name_prefix, steps):
+                    path.unlink(missing_ok=True)
+        return True
+
+
+def write_json_atomically(path: pathlib.Path, data: dict) -> None:
+    """Write ``data`` as JSON to ``path`` so that a kill leaves either the old file or the new one, never half of one."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w") as file:
+        json.dump(data, file, indent=1)
+        file.flush()
+        os.fsync(file.fileno())
+    os.replace(tmp, path)
+
+
+def checkpoint_files(folder: pathlib.Path, prefix: str, steps: int) -> list[pathlib.Path]:
+    """The files of the checkpoint at ``steps`` (model, replay buffer, statistics, manifest; the manifest last)."""
+    return [
+        folder / f"{prefix}_{steps}_steps.zip",
+        folder / f"{prefix}_replay_buffer_{steps}_steps.pkl",
+        folder / f"{prefix}_vecnormalize_{steps}_steps.pkl",
+        folder / f"{prefix}_{steps}_steps.json",
+    ]
+
+
+def complete_checkpoints(folder: pathlib.Path, prefix: str = "hmfp") -> list[int]:
+    """The step counts of the checkpoints in ``folder`` whose manifest was written (so all their files were), newest first."""
+    found = []
+    for path in folder.glob(f"{prefix}_*_steps.json"):
+        match = re.fullmatch(rf"{re.escape(prefix)}_(\d+)_steps\.json", path.name)
+        if match:
+            found.append(int(match.group(1)))
+    return sorted(found, reverse=True)

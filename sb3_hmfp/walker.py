@@ -13,17 +13,17 @@ TensorBoard logs in ``<output>/tb``.
 import argparse
 import json
 import pathlib
-import re
-import time
+import shutil
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.callbacks import EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize, sync_envs_normalization
 
 from sb3_hmfp import HMFP
+from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, complete_checkpoints
 from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, to_hmfp_kwargs
 
@@ -38,17 +38,75 @@ def make_envs(env_id: str, n_envs: int, seed: int, normalize: dict | None, train
     return env
 
 
-def latest_checkpoint(checkpoints: pathlib.Path) -> tuple[pathlib.Path, int] | None:
-    """The newest ``hmfp_<steps>_steps.zip`` in ``checkpoints`` and its step count."""
-    found = []
-    for path in checkpoints.glob("hmfp_*_steps.zip"):
-        match = re.fullmatch(r"hmfp_(\d+)_steps\.zip", path.name)
-        if match:
-            found.append((int(match.group(1)), path))
-    if not found:
-        return None
-    steps, path = max(found)
-    return path, steps
+def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict] | None:
+    """
+    The newest *complete* checkpoint in ``checkpoints`` (its manifest written last, every file there and
+    readable) and its manifest. A checkpoint a kill cut short, or whose files are damaged, is skipped with a
+    one-line warning naming it.
+
+    :param normalize: whether the run normalises (its checkpoints then hold VecNormalize statistics)
+    """
+    from sb3_hmfp.hmfp.hmfp import check_model_zip
+
+    complete = complete_checkpoints(checkpoints)
+    for path in sorted(checkpoints.glob("hmfp_*_steps.zip")):
+        steps = path.name.split("_")[1]
+        if steps.isdigit() and int(steps) not in complete:
+            print(f"warning: skipping the incomplete checkpoint {path} (the run stopped while writing it)")
+    for steps in complete:
+        model, buffer, statistics, manifest = checkpoint_files(checkpoints, "hmfp", steps)
+        try:
+            check_model_zip(model)
+            missing = [f for f in (buffer, statistics if normalize else None) if f is not None and not f.exists()]
+            if missing:
+                raise ValueError(f"{missing[0]} is missing")
+            return steps, json.loads(manifest.read_text())
+        except (ValueError, OSError, json.JSONDecodeError) as error:
+            print(f"warning: skipping the checkpoint {model}: {error}")
+    return None
+
+
+def restore_evaluations(callback: EvalCallback, log_path: pathlib.Path, steps: int) -> None:
+    """
+    Give a resumed run's ``EvalCallback`` the run's evaluation history up to its checkpoint (evaluations made
+    after it were of work that is being redone), and the best mean return so far, so that ``best_model.zip`` is
+    replaced only by a better model.
+    """
+    path = log_path / "evaluations.npz"
+    if not path.exists():
+        return
+    with np.load(path) as history:
+        keep = history["timesteps"] <= steps
+        callback.evaluations_timesteps = history["timesteps"][keep].tolist()
+        callback.evaluations_results = history["results"][keep].tolist()
+        callback.evaluations_length = history["ep_lengths"][keep].tolist()
+        if len(history["results"]):
+            callback.best_mean_reward = float(np.max(np.mean(history["results"], axis=1)))
+
+
+RUN_FILES = ("checkpoints", "eval", "tb", "summary.json", "vecnormalize.pkl")
+
+
+def prepare_output(output: pathlib.Path, resume: bool, overwrite: bool) -> None:
+    """
+    Refuse to start a fresh run in a folder that holds one (it would mix the two), unless asked to resume it or
+    to overwrite it (then the old run's files are deleted first).
+
+    :raises UsageError: for a folder that holds a run, without ``resume`` or ``overwrite``; for an output path that
+        is a file
+    """
+    if output.exists() and not output.is_dir():
+        raise UsageError(f"--output {output} is a file, not a folder")
+    held = [name for name in RUN_FILES if (output / name).exists()] + [p.name for p in output.glob("hmfp_*.zip")]
+    if not held or resume:
+        return
+    if not overwrite:
+        raise UsageError(
+            f"{output} holds a run already ({', '.join(held)}): continue it with --resume, or replace it with --overwrite"
+        )
+    for name in held:
+        path = output / name
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
 
 
 def model_name(env_id: str) -> str:
@@ -70,6 +128,8 @@ def train_walker(
     progress_bar: bool = True,
     verbose: int = 0,
     name: str | None = None,
+    keep_checkpoints: int = 3,
+    overwrite: bool = False,
 ) -> dict:
     """
     Train HMFP with the ``env_id`` entry of ``hyperparams``, evaluate it and save it under ``output``.
@@ -87,11 +147,15 @@ def train_walker(
     :param progress_bar: show a progress bar
     :param verbose: SB3 verbosity
     :param name: file name of the saved model, without ``.zip`` (None: ``hmfp_<env_id>``)
-    :return: a summary (mean and std of the final evaluation, steps, wall-clock seconds), also
-        written to ``output/summary.json``
+    :param keep_checkpoints: how many of the newest complete checkpoints to keep
+    :param overwrite: start afresh in a folder that holds a run, deleting it (without it, and without ``resume``,
+        such a folder is refused)
+    :return: a summary (mean and std of the final evaluation, steps, training seconds summed over the pieces of
+        a resumed run), also written to ``output/summary.json``
     """
     th.set_num_threads(1)
     output = pathlib.Path(output)
+    prepare_output(output, resume, overwrite)
     checkpoints = output / "checkpoints"
     entry = load_entry(env_id, hyperparams)
     n_timesteps = int(entry["n_timesteps"] if n_timesteps is None else n_timesteps)
@@ -101,27 +165,28 @@ def train_walker(
 
     env = make_envs(env_id, n_envs, seed, normalize, training=True)
     eval_env = make_envs(env_id, 1, seed + 1000, normalize, training=False)
-    previous = latest_checkpoint(checkpoints) if resume else None
+    previous = resume_point(checkpoints, normalize is not None) if resume else None
     if previous is not None:
-        path, steps = previous
+        steps, manifest = previous
+        path, buffer, statistics, _ = checkpoint_files(checkpoints, "hmfp", steps)
         if isinstance(env, VecNormalize):
-            env = VecNormalize.load(str(checkpoints / f"hmfp_vecnormalize_{steps}_steps.pkl"), env.venv)
+            env = VecNormalize.load(str(statistics), env.venv)
         model = HMFP.load(path, env=env, tensorboard_log=str(output / "tb"), verbose=verbose)
-        model.load_replay_buffer(checkpoints / f"hmfp_replay_buffer_{steps}_steps.pkl")
+        model.load_replay_buffer(buffer)
         print(f"Resuming from {path} ({steps} steps)")
     else:
         model = HMFP(
             entry.get("policy", "MlpPolicy"), env, seed=seed, tensorboard_log=str(output / "tb"), verbose=verbose, **kwargs
         )
 
+    checkpoint = RunCheckpointCallback(
+        max(save_freq // n_envs, 1),
+        str(checkpoints),
+        train_seconds_before=previous[1]["train_seconds"] if previous else 0.0,
+        keep=keep_checkpoints,
+    )
     callbacks = [
-        CheckpointCallback(
-            max(save_freq // n_envs, 1),
-            str(checkpoints),
-            name_prefix="hmfp",
-            save_replay_buffer=True,
-            save_vecnormalize=True,
-        ),
+        checkpoint,
         EvalCallback(
             eval_env,
             n_eval_episodes=eval_episodes,
@@ -131,10 +196,11 @@ def train_walker(
             deterministic=True,
         ),
     ]
-    start = time.time()
+    if previous is not None:
+        restore_evaluations(callbacks[1], output / "eval", previous[0])
     remaining = max(n_timesteps - model.num_timesteps, 0)
     model.learn(remaining, callback=callbacks, progress_bar=progress_bar, reset_num_timesteps=previous is None)
-    train_seconds = time.time() - start
+    train_seconds = checkpoint.train_seconds()
 
     output.mkdir(parents=True, exist_ok=True)
     model_path = output / f"{name or model_name(env_id)}.zip"
@@ -175,7 +241,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--final-eval-episodes", type=int, default=100)
     parser.add_argument("--save-freq", type=int, default=50_000)
-    parser.add_argument("--resume", action="store_true", help="continue from the latest checkpoint")
+    parser.add_argument("--resume", action="store_true", help="continue from the newest complete checkpoint")
+    parser.add_argument("--overwrite", action="store_true", help="start afresh in a folder that holds a run, deleting it")
+    parser.add_argument("--keep-checkpoints", type=int, default=3, help="how many of the newest checkpoints to keep")
     parser.add_argument("--no-progress-bar", action="store_true")
     parser.add_argument("-v", "--verbose", type=int, default=0)
     args = parser.parse_args(argv)
@@ -187,8 +255,10 @@ def main(argv: list[str] | None = None) -> None:
             ("--eval-episodes", args.eval_episodes),
             ("--final-eval-episodes", args.final_eval_episodes),
             ("--save-freq", args.save_freq),
+            ("--keep-checkpoints", args.keep_checkpoints),
         ]:
             check_positive(flag, value)
+        prepare_output(pathlib.Path(args.output or f"runs/{args.env}"), args.resume, args.overwrite)
     except UsageError as error:
         raise SystemExit(f"error: {error}") from None
     np.set_printoptions(precision=3)
@@ -206,6 +276,8 @@ def main(argv: list[str] | None = None) -> None:
         progress_bar=not args.no_progress_bar,
         verbose=args.verbose,
         name=args.name,
+        keep_checkpoints=args.keep_checkpoints,
+        overwrite=args.overwrite,
     )
 
 

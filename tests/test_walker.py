@@ -1,7 +1,14 @@
 """The main job (``python -m sb3_hmfp.walker``) and the config reader, on a cheap environment."""
 
 import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
 
+import numpy as np
 import pytest
 import yaml
 
@@ -51,6 +58,7 @@ def test_trains_evaluates_saves_and_resumes(tmp_path, tiny_config, capsys):
         "checkpoints/hmfp_512_steps.zip",
         "checkpoints/hmfp_replay_buffer_512_steps.pkl",
         "checkpoints/hmfp_vecnormalize_512_steps.pkl",
+        "checkpoints/hmfp_512_steps.json",  # the manifest: the checkpoint is complete
     ]:
         assert (output / name).exists(), name
     model = HMFP.load(output / "hmfp_Pendulum-v1.zip")
@@ -120,3 +128,104 @@ def test_bad_input_gets_one_line_and_trains_nothing(args, message, tmp_path):
     with pytest.raises(SystemExit, match=message.replace("(", r"\(")):
         main([*args, "--output", str(tmp_path / "run")])
     assert not (tmp_path / "run").exists()
+
+
+COMMON = dict(env_id="Pendulum-v1", eval_freq=256, eval_episodes=1, final_eval_episodes=1, save_freq=128, progress_bar=False)
+
+
+def test_a_fresh_run_into_a_folder_that_holds_one_is_refused_unless_overwritten(tmp_path, tiny_config):
+    output = tmp_path / "run"
+    train_walker(output, hyperparams=tiny_config, n_timesteps=256, **COMMON)
+    with pytest.raises(SystemExit, match="holds a run already .*--resume.*--overwrite"):
+        main(["--env", "Pendulum-v1", "--hyperparams", str(tiny_config), "-n", "256", "--output", str(output)])
+    (output / "checkpoints" / "stale_marker").write_text("from the old run")
+    summary = train_walker(output, hyperparams=tiny_config, n_timesteps=256, overwrite=True, **COMMON)
+    assert summary["timesteps"] == 256 and not (output / "checkpoints" / "stale_marker").exists()
+
+
+def test_resume_keeps_history_time_and_the_best_model_and_prunes_checkpoints(tmp_path, tiny_config, capsys):
+    output = tmp_path / "run"
+    train_walker(output, hyperparams=tiny_config, n_timesteps=512, keep_checkpoints=2, **COMMON)
+    checkpoints = output / "checkpoints"
+    assert sorted(p.name for p in checkpoints.glob("*.json")) == ["hmfp_384_steps.json", "hmfp_512_steps.json"]
+    assert not list(checkpoints.glob("hmfp_256_*"))  # older checkpoints are deleted, all their files
+    # The newest checkpoint cut short by a kill: its model half written, its manifest never written.
+    (checkpoints / "hmfp_512_steps.json").unlink()
+    model = checkpoints / "hmfp_512_steps.zip"
+    model.write_bytes(model.read_bytes()[: model.stat().st_size // 2])
+    manifest = checkpoints / "hmfp_384_steps.json"
+    before = json.loads(manifest.read_text())
+    manifest.write_text(json.dumps(dict(before, train_seconds=before["train_seconds"] + 1000)))  # earlier pieces' time
+    history_before = np.load(output / "eval" / "evaluations.npz")["timesteps"].tolist()
+
+    summary = train_walker(output, hyperparams=tiny_config, n_timesteps=768, resume=True, keep_checkpoints=2, **COMMON)
+    out = capsys.readouterr().out
+    assert f"skipping the incomplete checkpoint {model}" in out and "Resuming from" in out and "hmfp_384_steps.zip" in out
+    assert summary["timesteps"] == 768
+    assert summary["train_seconds"] >= 1000  # summed over the pieces
+    history = np.load(output / "eval" / "evaluations.npz")["timesteps"].tolist()
+    assert history[: len([t for t in history_before if t <= 384])] == [t for t in history_before if t <= 384]
+    assert history[-1] > 384 and history == sorted(history)  # the resumed piece evaluates on after the old ones
+
+
+def test_resumed_eval_callback_replaces_the_best_model_only_with_a_better_one(tmp_path):
+    from stable_baselines3.common.callbacks import EvalCallback
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from sb3_hmfp.walker import restore_evaluations
+
+    log = tmp_path / "eval"
+    log.mkdir()
+    np.savez(
+        log / "evaluations.npz",
+        timesteps=np.array([100, 200, 300]),
+        results=np.array([[-5.0], [7.0], [9.0]]),
+        ep_lengths=np.array([[10], [10], [10]]),
+    )
+    callback = EvalCallback(make_vec_env("Pendulum-v1"), log_path=str(log))
+    restore_evaluations(callback, log, steps=250)
+    assert callback.evaluations_timesteps == [100, 200]  # the evaluation after the checkpoint is redone
+    assert callback.best_mean_reward == 9.0  # but best_model.zip came from it: only a better model replaces it
+
+
+@pytest.mark.slow
+def test_main_job_killed_at_random_moments_always_resumes(tmp_path, tiny_config):
+    output = tmp_path / "run"
+    command = [
+        sys.executable,
+        "-m",
+        "sb3_hmfp.walker",
+        "--env",
+        "Pendulum-v1",
+        "--hyperparams",
+        str(tiny_config),
+        "-n",
+        "1536",
+        "--output",
+        str(output),
+        "--eval-freq",
+        "256",
+        "--eval-episodes",
+        "1",
+        "--final-eval-episodes",
+        "1",
+        "--save-freq",
+        "128",
+        "--no-progress-bar",
+        "--resume",
+    ]
+    rng = random.Random(0)
+    steps_seen = []
+    for _ in range(6):
+        process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(rng.uniform(2.0, 7.0))
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+        _, err = process.communicate()
+        assert process.returncode in (0, -signal.SIGKILL), err[-2000:]  # a resume never fails
+        manifests = sorted(int(p.name.split("_")[1]) for p in (output / "checkpoints").glob("*.json"))
+        steps_seen.append(manifests[-1] if manifests else 0)
+    assert steps_seen == sorted(steps_seen)  # never lost more than the work since the last complete checkpoint
+    finished = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert finished.returncode == 0, finished.stderr[-2000:]
+    assert json.loads((output / "summary.json").read_text())["timesteps"] == 1536
