@@ -6,8 +6,10 @@ Gymnasium, so that the main job runs without the ``zoo`` extra.
 
 import difflib
 import importlib
+import pathlib
 
 import gymnasium as gym
+import yaml
 
 
 class UsageError(Exception):
@@ -39,3 +41,26 @@ def check_env(env_id: str, gym_packages: list[str]) -> None:
         importlib.import_module(module)
     if env_id not in gym.envs.registry:
         raise UsageError(f"unknown --env {env_id!r}{close_matches(env_id, list(gym.envs.registry))}")
+
+
+def read_yml(path: str | pathlib.Path) -> dict:
+    """
+    The entries of an rl-zoo style yml file.
+
+    :raises UsageError: naming the file (and the line) when it is missing, is no valid YAML or holds no mapping
+    """
+    path = pathlib.Path(path)
+    try:
+        entries = yaml.safe_load(path.read_text())
+    except OSError as error:
+        raise UsageError(f"cannot read the config file {path}: {error.strerror or error}") from None
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f", line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        raise UsageError(f"{path}{where} is not valid YAML: {problem}") from None
+    if entries is None:
+        return {}
+    if not isinstance(entries, dict):
+        raise UsageError(f"{path} holds no entries (a YAML mapping of env ids), but a {type(entries).__name__}")
+    return entries

@@ -3,7 +3,6 @@
 import pathlib
 from typing import Any
 
-import yaml
 from torch import nn
 
 #: The project's own rl-zoo style config file.
@@ -41,9 +40,10 @@ def load_entry(env_id: str, path: str | pathlib.Path = DEFAULT_HYPERPARAMS) -> d
 
     :raises KeyError: naming the file and listing its entries when ``env_id`` has none
     """
+    from sb3_hmfp.checks import read_yml
+
     path = pathlib.Path(path)
-    with open(path) as file:
-        entries = yaml.safe_load(file) or {}
+    entries = read_yml(path)
     if env_id not in entries:
         raise KeyError(f"{path} has no entry for {env_id!r}; its entries are: {', '.join(sorted(entries))}")
     return dict(entries[env_id])

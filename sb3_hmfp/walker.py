@@ -258,7 +258,10 @@ def main(argv: list[str] | None = None) -> None:
             ("--keep-checkpoints", args.keep_checkpoints),
         ]:
             check_positive(flag, value)
+        load_entry(args.env, args.hyperparams)
         prepare_output(pathlib.Path(args.output or f"runs/{args.env}"), args.resume, args.overwrite)
+    except KeyError as error:  # the config has no entry for the env: the message names the file and its entries
+        raise SystemExit(f"error: {error.args[0]}") from None
     except UsageError as error:
         raise SystemExit(f"error: {error}") from None
     np.set_printoptions(precision=3)

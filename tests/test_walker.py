@@ -122,9 +122,15 @@ def test_schedule_strings_become_schedules(tiny_config):
         (["--eval-freq", "0"], "--eval-freq must be a positive number, got 0"),
         (["--eval-episodes", "0"], "--eval-episodes must be a positive number"),
         (["--env", "BipedalWalker-v9"], "unknown --env 'BipedalWalker-v9' (did you mean"),
+        (["--env", "Pendulum-v1", "--hyperparams", "BAD_YML"], "bad.yml, line 3 is not valid YAML"),
+        (["--env", "Pendulum-v1", "--hyperparams", "missing.yml"], "cannot read the config file missing.yml"),
+        (["--env", "Hopper-v5"], "hmfp.yml has no entry for 'Hopper-v5'"),
     ],
 )
 def test_bad_input_gets_one_line_and_trains_nothing(args, message, tmp_path):
+    bad_yml = tmp_path / "bad.yml"
+    bad_yml.write_text("Pendulum-v1:\n  n_steps: 64\n   gamma: 0.9\n")
+    args = [str(bad_yml) if arg == "BAD_YML" else arg for arg in args]
     with pytest.raises(SystemExit, match=message.replace("(", r"\(")):
         main([*args, "--output", str(tmp_path / "run")])
     assert not (tmp_path / "run").exists()

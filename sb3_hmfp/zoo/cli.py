@@ -17,10 +17,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-import yaml
-
 from sb3_hmfp import HMFP
-from sb3_hmfp.checks import UsageError, check_env, check_positive, close_matches
+from sb3_hmfp.checks import UsageError, check_env, check_positive, close_matches, read_yml
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, EXPERIMENT_KEYS
 from sb3_hmfp.zoo.registration import ALGO_NAME, register
 
@@ -72,7 +70,7 @@ def config_path(algo: str, conf_file: str | None) -> pathlib.Path | None:
 def check_config_entry(path: pathlib.Path, env_id: str) -> None:
     if not path.is_file():
         raise UsageError(f"config file {path} does not exist")
-    entries = yaml.safe_load(path.read_text()) or {}
+    entries = read_yml(path)
     if env_id not in entries and "default" not in entries:
         raise UsageError(f"{path} has no entry for {env_id!r}; its entries are: {', '.join(sorted(entries))}")
 
@@ -83,6 +81,28 @@ def check_hmfp_hyperparams(overrides: dict[str, Any]) -> None:
     for name in overrides:
         if name not in accepted:
             raise UsageError(f"-params: HMFP takes no hyperparameter {name!r}{close_matches(name, sorted(accepted))}")
+
+
+def check_params_values(items: list[str]) -> None:
+    """
+    Refuse ``-params`` items that rl-zoo could not read: each must be ``name:value`` with a Python literal value
+    (a number, a string in quotes, a bool, a dict...), or a schedule string such as ``lin_0.001``, as rl-zoo
+    evaluates them.
+    """
+    import ast
+
+    for item in items:
+        name, sep, value = item.partition(":")
+        if not sep or not name:
+            raise UsageError(f"-params {item!r}: expected name:value")
+        if value.startswith(("lin_", "dict(", "nn.")):
+            continue
+        try:
+            ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            raise UsageError(
+                f"-params {item!r}: {value!r} is not a value (a number, True/False, None, or a quoted string)"
+            ) from None
 
 
 def default_storage(log_folder: str, algo: str, env_id: str) -> str:
@@ -197,6 +217,7 @@ def _train_parser() -> argparse.ArgumentParser:
     parser.add_argument("--gym-packages", nargs="+", default=[])
     parser.add_argument("-f", "--log-folder", default="logs")
     parser.add_argument("-n", "--n-timesteps", type=int, default=-1)
+    parser.add_argument("-i", "--trained-agent", default="")
     parser.add_argument("--n-trials", type=int, default=500)
     return parser
 
@@ -227,8 +248,11 @@ def prepare_train_args(argv: list[str]) -> list[str]:
     argv = list(argv)
     if args.algo == ALGO_NAME and args.conf_file is None:
         argv += ["--conf-file", str(DEFAULT_HYPERPARAMS)]
+    check_params_values(args.hyperparams)
     if args.algo == ALGO_NAME:
         check_hmfp_hyperparams(dict(item.split(":", 1) for item in args.hyperparams if ":" in item))
+    if args.trained_agent and not pathlib.Path(args.trained_agent).is_file():
+        raise UsageError(f"-i/--trained-agent {args.trained_agent}: no such model file")
     if args.storage is not None and not args.optimize_hyperparameters:
         # rl-zoo ignores it then, but writes every argument to args.yml: never with a password in it.
         argv[argv.index(args.storage)] = move_password_to_environment(args.storage)
