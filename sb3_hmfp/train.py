@@ -21,8 +21,23 @@ def main(argv: list[str] | None = None) -> None:
         th.set_num_threads(1)  # fastest on CPU for these small networks; rl-zoo's flag overrides
     # rl-zoo stores the command line in the study: never with a database password in it.
     sys.orig_argv = [hide_password(arg) if "://" in arg else arg for arg in sys.orig_argv]
+    journal = journal_sweep(argv)
+    if journal is not None:
+        from sb3_hmfp.zoo.sweeps import prepare_journal_sweep
+
+        failed = prepare_journal_sweep(*journal)
+        if failed:
+            print(f"Marked as failed the trials {failed}, whose workers died while running them")
     sys.argv = ["sb3_hmfp.train", *argv]
     train()
+
+
+def journal_sweep(argv: list[str]) -> tuple[str, str] | None:
+    """(journal file, study name) of a sweep on a journal file (None: no sweep, or a database storage)."""
+    if "-optimize" not in argv and "--optimize-hyperparameters" not in argv:
+        return None
+    storage, study = argv[argv.index("--storage") + 1], argv[argv.index("--study-name") + 1]
+    return (storage, study) if storage.endswith(".log") else None
 
 
 if __name__ == "__main__":

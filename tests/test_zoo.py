@@ -3,6 +3,7 @@
 import os
 import pathlib
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -165,21 +166,58 @@ def test_two_workers_share_one_study_on_postgresql(tmp_path):
 @pytest.mark.slow
 def test_killed_sweep_keeps_its_trials_and_goes_on(tmp_path):
     storage = str(tmp_path / "study.log")
-    command = SWEEP + ["--storage", storage, "--study-name", "resumed"]
+    command = SWEEP + ["--storage", storage, "--study-name", "resumed", "--seed", "3"]
     worker = subprocess.Popen(
         command + ["--n-trials", "100"], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
     deadline = time.time() + 240
-    while time.time() < deadline:
-        if os.path.exists(storage) and complete_trials(storage, "resumed"):
+    while time.time() < deadline:  # kill it in the middle of a trial, after at least one complete trial
+        if (
+            os.path.exists(storage)
+            and complete_trials(storage, "resumed")
+            and trials_in(storage, "resumed", TrialState.RUNNING)
+        ):
             break
-        time.sleep(1)
+        time.sleep(0.2)
     worker.send_signal(signal.SIGKILL)
     worker.wait()
     done = len(complete_trials(storage, "resumed"))
-    assert done >= 1
-    subprocess.run(command + ["--n-trials", "1"], cwd=tmp_path, check=True, capture_output=True, timeout=300)
-    assert len(complete_trials(storage, "resumed")) == done + 1
+    killed = [t.number for t in trials_in(storage, "resumed", TrialState.RUNNING)]
+    assert done >= 1 and killed
+    restarted = subprocess.run(
+        command + ["--max-total-trials", str(done + 2)], cwd=tmp_path, check=True, capture_output=True, text=True, timeout=300
+    )
+    assert f"Marked as failed the trials {killed}" in restarted.stdout
+    # The dead worker's trial is failed, so it no longer counts: --max-total-trials gives that many complete trials.
+    assert [t.number for t in trials_in(storage, "resumed", TrialState.FAIL)] == killed
+    assert not trials_in(storage, "resumed", TrialState.RUNNING)
+    complete = complete_trials(storage, "resumed")
+    assert len(complete) == done + 2
+    # The restarted worker, with the same --seed, did not draw its predecessor's configurations again.
+    configurations = [tuple(sorted(t.params.items())) for t in complete]
+    assert len(set(configurations)) == len(configurations)
+
+
+def test_dead_workers_trials_are_failed_and_live_ones_kept(tmp_path):
+    from sb3_hmfp.zoo import sweeps
+
+    journal = str(tmp_path / "study.log")
+    study = optuna.create_study(
+        study_name="s", storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(journal))
+    )
+    dead, alive, untagged = study.ask(), study.ask(), study.ask()
+    dead.set_user_attr(sweeps.WORKER_ATTR, f"{socket.gethostname()}_999999999")  # no such process
+    alive.set_user_attr(sweeps.WORKER_ATTR, sweeps.worker_id())
+    sweeps.liveness_folder(journal).mkdir()
+    (sweeps.liveness_folder(journal) / sweeps.worker_id()).touch()
+    assert sweeps.fail_dead_workers_trials(journal, "s") == [dead.number]  # the untagged one is within its grace
+    assert sweeps.fail_dead_workers_trials(journal, "s", grace_seconds=0) == [untagged.number]
+    assert [t.number for t in trials_in(journal, "s", TrialState.RUNNING)] == [alive.number]
+
+
+def trials_in(storage: str, study_name: str, state) -> list:
+    journal = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    return optuna.load_study(study_name=study_name, storage=journal).get_trials(states=[state])
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
