@@ -64,3 +64,17 @@ def read_yml(path: str | pathlib.Path) -> dict:
     if not isinstance(entries, dict):
         raise UsageError(f"{path} holds no entries (a YAML mapping of env ids), but a {type(entries).__name__}")
     return entries
+
+
+def check_output_folder(flag: str, folder: str | pathlib.Path) -> None:
+    """Refuse an output folder that is a file or cannot be written to (created if missing)."""
+    folder = pathlib.Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(f"{flag} {folder} is a file, not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as error:
+        raise UsageError(f"{flag} {folder} cannot be written to ({error.strerror or error})") from None

@@ -660,3 +660,28 @@ def test_time_budgeted_run_resumes_after_a_kill_without_exceeding_its_budget(tmp
     stamp = os.path.getmtime(folder / "hmfp_seed0" / "result.json")
     benchmark_main(options)
     assert os.path.getmtime(folder / "hmfp_seed0" / "result.json") == stamp
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--output", "FILE"], "--output FILE is a file, not a folder"),
+        (["--storage", "postgresql://u@127.0.0.1:abc/db", "--study-name", "s"], "its port must be a number"),
+        (
+            ["--storage", "postgresql://u:s3cret@127.0.0.1:1/db", "--study-name", "s"],
+            "--storage postgresql://u:***@127.0.0.1:1/db: cannot reach the database",
+        ),
+    ],
+    ids=["output-is-a-file", "port", "unreachable-database"],
+)
+def test_bad_output_or_storage_gets_one_line(extra, message, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    extra = [str(afile) if arg == "FILE" else arg for arg in extra]
+    command = benchmark_command("--env", "Pendulum-v1", "--algos", "hmfp", "--n-timesteps", "100", *extra)
+    if "--output" not in extra:
+        command += ["--output", str(tmp_path / "out")]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode != 0 and len(lines) == 1, result.stderr[-2000:]
+    assert message.replace("FILE", str(afile)) in lines[0] and "s3cret" not in result.stderr + result.stdout

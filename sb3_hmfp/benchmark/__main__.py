@@ -20,7 +20,8 @@ import sys
 from sb3_hmfp.benchmark.distributed import gather, run_worker
 from sb3_hmfp.benchmark.report import write_report
 from sb3_hmfp.benchmark.suite import make_specs, run_suite
-from sb3_hmfp.zoo.cli import UsageError, hide_password, move_password_to_environment
+from sb3_hmfp.checks import check_output_folder
+from sb3_hmfp.zoo.cli import UsageError, check_storage, hide_password, move_password_to_environment
 
 
 def _study_name(name: str | None) -> str:
@@ -74,7 +75,8 @@ def main(argv: list[str] | None = None) -> None:
             parser.add_argument("--study-name", default=None)
             args = parser.parse_args(argv[1:])
             if args.storage:
-                gather(args.folder, args.storage, _study_name(args.study_name))
+                check_storage(args.storage)
+                gather(args.folder, move_password_to_environment(args.storage), _study_name(args.study_name))
             print(write_report(args.folder))
             return
         args = run_parser().parse_args(argv)
@@ -93,8 +95,10 @@ def main(argv: list[str] | None = None) -> None:
             args.eval_minutes,
         )
         output = args.output or f"benchmarks/results/{args.env}"
+        check_output_folder("--output", output)
         command = "python -m sb3_hmfp.benchmark " + " ".join(hide_password(arg) if "://" in arg else arg for arg in argv)
         if args.storage:
+            check_storage(args.storage)
             storage = move_password_to_environment(args.storage) if "://" in args.storage else args.storage
             ran = run_worker(output, specs, storage, _study_name(args.study_name), command=command)
             print(

@@ -124,6 +124,9 @@ def check_storage(storage: str) -> None:
     shown = hide_password(storage)
     try:
         url = make_url(storage)
+        url.port  # noqa: B018 (a port that is no number fails here, not deep in the driver)
+    except ValueError:
+        raise UsageError(f"--storage {shown!r} is not a storage URL: its port must be a number") from None
     except ArgumentError:
         raise UsageError(
             f"--storage {shown!r} is not a storage URL: use a journal file (path ending in .log), "
@@ -159,7 +162,7 @@ def with_psycopg_driver(storage: str) -> str:
 
     try:
         url = make_url(storage)
-    except ArgumentError:
+    except (ArgumentError, ValueError):
         return storage
     if url.drivername != "postgresql":
         return storage
