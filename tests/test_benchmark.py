@@ -10,6 +10,7 @@ import sys
 import time
 
 import numpy as np
+import optuna
 import pytest
 
 from sb3_hmfp import HMFP
@@ -428,6 +429,39 @@ def test_two_workers_share_a_benchmark_through_an_optuna_grid_study(tmp_path):
     benchmark_main(["report", str(tmp_path / "gathered"), "--storage", storage, "--study-name", "grid"])
     report = (tmp_path / "gathered" / "report.md").read_text()
     assert "| hmfp | 1/1 |" in report and "| ppo | 1/1 |" in report
+
+
+@pytest.mark.slow
+def test_workers_on_postgresql_share_runs_through_the_artifact_store(tmp_path):
+    from postgres import postgres_server
+
+    options = "--env Pendulum-v1 --algos hmfp ppo --seeds 0 --n-timesteps 1024 --eval-freq 1024 --eval-episodes 1"
+    artifacts = str(tmp_path / "shared-artifacts")
+    with postgres_server() as url:
+        command = benchmark_command(*options.split(), "--final-eval-episodes", "1", "--storage", url, "--study-name", "pg")
+        with pytest.raises(SystemExit, match="needs --artifacts"):
+            benchmark_main([*command[3:], "--output", str(tmp_path / "refused")])
+        workers = [
+            subprocess.Popen(
+                [*command, "--artifacts", artifacts, "--output", str(tmp_path / f"machine{i}")],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+            )
+            for i in range(2)
+        ]
+        for worker in workers:
+            _, err = worker.communicate(timeout=300)
+            assert worker.returncode == 0, err.decode()[-2000:]
+        # What a report needs lies in the artifact store; the database holds each run's name and final return only.
+        study = optuna.load_study(study_name="pg", storage=url)
+        assert all(not trial.user_attrs for trial in study.trials)
+        benchmark_main(
+            ["report", str(tmp_path / "gathered"), "--storage", url, "--study-name", "pg", "--artifacts", artifacts]
+        )
+    report = (tmp_path / "gathered" / "report.md").read_text()
+    assert "| hmfp | 1/1 |" in report and "| ppo | 1/1 |" in report
+    for name in ["hmfp_seed0", "ppo_seed0"]:
+        assert sorted(p.name for p in (tmp_path / "gathered" / name).iterdir()) == ["curve.csv", "episodes.csv", "result.json"]
 
 
 def test_storage_without_study_name_is_refused(tmp_path):

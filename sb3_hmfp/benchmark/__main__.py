@@ -62,6 +62,11 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument("--hmfp-config", default=None, help="HMFP's yml config (default: sb3_hmfp/hyperparams/hmfp.yml)")
     parser.add_argument("--storage", default=None, help="Optuna storage shared by workers on several machines")
     parser.add_argument("--study-name", default=None, help="the benchmark's study on --storage")
+    parser.add_argument(
+        "--artifacts",
+        default=None,
+        help="folder every worker can reach, for the runs' files (default: <journal>.artifacts beside a journal file)",
+    )
     return parser
 
 
@@ -73,10 +78,11 @@ def main(argv: list[str] | None = None) -> None:
             parser.add_argument("folder")
             parser.add_argument("--storage", default=None, help="gather the runs of a distributed benchmark first")
             parser.add_argument("--study-name", default=None)
+            parser.add_argument("--artifacts", default=None, help="the workers' artifact folder (default: beside a journal)")
             args = parser.parse_args(argv[1:])
             if args.storage:
                 check_storage(args.storage)
-                gather(args.folder, move_password_to_environment(args.storage), _study_name(args.study_name))
+                gather(args.folder, move_password_to_environment(args.storage), _study_name(args.study_name), args.artifacts)
             print(write_report(args.folder))
             return
         args = run_parser().parse_args(argv)
@@ -100,10 +106,11 @@ def main(argv: list[str] | None = None) -> None:
         if args.storage:
             check_storage(args.storage)
             storage = move_password_to_environment(args.storage) if "://" in args.storage else args.storage
-            ran = run_worker(output, specs, storage, _study_name(args.study_name), command=command)
+            ran = run_worker(output, specs, storage, _study_name(args.study_name), command=command, artifacts=args.artifacts)
             print(
                 f"This worker ran {ran} run(s); gather them all with: python -m sb3_hmfp.benchmark report {output} "
                 f"--storage {hide_password(args.storage)} --study-name {args.study_name}"
+                + (f" --artifacts {args.artifacts}" if args.artifacts else "")
             )
             return
         run_suite(output, specs, n_jobs=args.n_jobs, command=command, refresh_seconds=args.refresh)

@@ -2,19 +2,22 @@
 A benchmark spread over several machines by Optuna: every (algorithm, seed) is one enqueued trial of a
 study on a shared storage (the same storages as the sweeps: a journal file, SQLite, PostgreSQL).
 
-Each worker runs ``python -m sb3_hmfp.benchmark ... --storage URL --study-name NAME``; Optuna hands
-every waiting trial, so every run, to exactly one worker. A finished run's result and curves are stored in
-its trial, so ``python -m sb3_hmfp.benchmark report FOLDER --storage URL --study-name NAME`` gathers
-every worker's results into one folder and builds the report there. With a PostgreSQL storage, trials
-of a worker that died are marked failed by Optuna's heartbeat and run again by the next worker.
+Each worker runs ``python -m sb3_hmfp.benchmark ... --storage URL --study-name NAME [--artifacts PATH]``;
+Optuna hands every waiting trial, so every run, to exactly one worker. A finished run's files (``result.json``,
+``curve.csv``, ``episodes.csv``) go to Optuna's artifact store (a folder every worker can reach: ``--artifacts``,
+by default ``<journal>.artifacts`` beside a journal file), and only the run's name and final return to the
+storage, so ``python -m sb3_hmfp.benchmark report FOLDER --storage URL --study-name NAME [--artifacts PATH]``
+gathers every worker's runs into one folder, with nothing but the storage and the artifact location, and builds
+the report there. Everything goes through Optuna's public API. With a PostgreSQL storage, trials of a worker
+that died are marked failed by Optuna's heartbeat and run again by the next worker.
 """
 
 import dataclasses
-import json
+import inspect
 import pathlib
 import time
 
-from sb3_hmfp.benchmark.runner import RunSpec, read_state, run
+from sb3_hmfp.benchmark.runner import RunSpec, run
 from sb3_hmfp.benchmark.suite import check_folder, spec_from_dict
 from sb3_hmfp.zoo.cli import UsageError, with_psycopg_driver
 
@@ -28,12 +31,40 @@ def _backend(storage: str):
 
     if storage.endswith(".log"):
         return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
+    # Optuna 4.9 renamed the callback that runs on a stale trial; older releases know only the old name.
+    parameters = inspect.signature(optuna.storages.RDBStorage).parameters
+    callback = "heartbeat_stale_trial_callback" if "heartbeat_stale_trial_callback" in parameters else "failed_trial_callback"
     return optuna.storages.RDBStorage(
         with_psycopg_driver(storage),
         heartbeat_interval=HEARTBEAT_SECONDS,
         grace_period=GRACE_SECONDS,
-        failed_trial_callback=RetryFailedTrialCallback(max_retry=3),
+        **{callback: RetryFailedTrialCallback(max_retry=3)},
     )
+
+
+#: The files of a finished run that go to the artifact store (what a report needs; no checkpoint).
+RUN_FILES = ("result.json", "curve.csv", "episodes.csv")
+
+
+def artifact_location(storage: str, artifacts: str | None) -> str:
+    """
+    Where the runs' files are shared: ``artifacts``, or ``<journal>.artifacts`` beside a journal file.
+
+    :raises UsageError: for a database storage without ``artifacts``
+    """
+    if artifacts:
+        return artifacts
+    if storage.endswith(".log"):
+        return f"{storage}.artifacts"
+    raise UsageError("--storage with a database needs --artifacts: a folder every worker can reach (for the runs' files)")
+
+
+def artifact_store(location: str):
+    """Optuna's file-system artifact store at ``location`` (created if missing)."""
+    import optuna
+
+    pathlib.Path(location).mkdir(parents=True, exist_ok=True)
+    return optuna.artifacts.FileSystemArtifactStore(location)
 
 
 def open_study(storage: str, study_name: str, specs: list[RunSpec] | None = None, wait_seconds: float = 120.0):
@@ -81,7 +112,14 @@ def check_same_benchmark(study, specs: list[RunSpec], study_name: str) -> None:
     )
 
 
-def run_worker(folder: str | pathlib.Path, specs: list[RunSpec], storage: str, study_name: str, command: str = "") -> int:
+def run_worker(
+    folder: str | pathlib.Path,
+    specs: list[RunSpec],
+    storage: str,
+    study_name: str,
+    command: str = "",
+    artifacts: str | None = None,
+) -> int:
     """
     Take runs from the shared study until none is waiting; return how many this worker ran.
 
@@ -89,10 +127,14 @@ def run_worker(folder: str | pathlib.Path, specs: list[RunSpec], storage: str, s
     :param specs: the whole benchmark (every worker passes the same)
     :param storage: Optuna storage URL or journal file shared by the workers
     :param study_name: the benchmark's study
+    :param command: the command line, for the folder's ``meta.json``
+    :param artifacts: the artifact folder shared by the workers (None: beside a journal file)
     """
+    import optuna
     from optuna.trial import TrialState
 
     folder = pathlib.Path(folder)
+    store = artifact_store(artifact_location(storage, artifacts))
     check_folder(folder, specs, command)
     by_name = {spec.name: spec for spec in specs}
     study = open_study(storage, study_name, specs)
@@ -100,34 +142,48 @@ def run_worker(folder: str | pathlib.Path, specs: list[RunSpec], storage: str, s
     ran = 0
     while study.get_trials(deepcopy=False, states=[TrialState.WAITING]):
         trial = study.ask()
-        if "fixed_params" not in study._storage.get_trial_system_attrs(trial._trial_id):
-            study.tell(trial, state=TrialState.FAIL)  # another worker took the last waiting run meanwhile
+        name = trial.suggest_categorical("run", sorted(by_name))
+        taken = [
+            other
+            for other in study.get_trials(deepcopy=False, states=[TrialState.RUNNING, TrialState.COMPLETE])
+            if other.number != trial.number and other.params.get("run") == name
+        ]
+        if taken:  # another worker took the last waiting run meanwhile: this trial is a fresh one, not a run
+            study.tell(trial, state=TrialState.FAIL)
             break
-        spec = by_name[trial.suggest_categorical("run", sorted(by_name))]
+        spec = by_name[name]
         try:
             result = run(spec, folder)
+            for file_name in RUN_FILES:
+                optuna.artifacts.upload_artifact(
+                    artifact_store=store, file_path=str(folder / spec.name / file_name), study_or_trial=trial
+                )
         except BaseException:
             study.tell(trial, state=TrialState.FAIL)
             raise
-        trial.set_user_attr("result", result)
-        trial.set_user_attr("state", read_state(folder / spec.name))
         study.tell(trial, result["final_mean_return"])
         ran += 1
     return ran
 
 
-def gather(folder: str | pathlib.Path, storage: str, study_name: str) -> pathlib.Path:
-    """Write every completed run of the study (from any worker) into ``folder``, ready for the report."""
+def gather(folder: str | pathlib.Path, storage: str, study_name: str, artifacts: str | None = None) -> pathlib.Path:
+    """
+    Write every completed run of the study (from any worker) into ``folder``, ready for the report: its files
+    come from the artifact store (``artifacts``, or beside a journal file).
+    """
+    import optuna
     from optuna.trial import TrialState
 
     folder = pathlib.Path(folder)
+    store = artifact_store(artifact_location(storage, artifacts))
     study = open_study(storage, study_name)
     specs = [spec_from_dict(data) for data in study.user_attrs["specs"]]
     check_folder(folder, specs, f"gathered from study {study_name!r}")
     for trial in study.get_trials(states=[TrialState.COMPLETE]):
         run_dir = folder / trial.params["run"]
         run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / "result.json").write_text(json.dumps(trial.user_attrs["result"], indent=1))
-        # Curves and episodes as the worker recorded them (not a checkpoint: nothing to resume from here).
-        (run_dir / "state.json").write_text(json.dumps(trial.user_attrs["state"]))
+        for meta in optuna.artifacts.get_all_artifact_meta(trial, storage=_backend(storage)):
+            target = run_dir / meta.filename
+            target.unlink(missing_ok=True)
+            optuna.artifacts.download_artifact(artifact_store=store, artifact_id=meta.artifact_id, file_path=str(target))
     return folder

@@ -31,8 +31,6 @@ def load_runs(folder: pathlib.Path) -> dict[str, list[dict]]:
         run_dir = folder / name
         algo = name.rsplit("_seed", 1)[0]
         state = read_state(run_dir)
-        if state is None and (run_dir / "state.json").exists():  # gathered from a distributed benchmark
-            state = json.loads((run_dir / "state.json").read_text())
         if state is None and (run_dir / "curve.csv").exists():  # a clone: checkpoints are not committed
             state = {"curve": read_csv(run_dir / "curve.csv"), "episodes": read_csv(run_dir / "episodes.csv")}
         entry = {"name": name, "result": None, "state": state}
