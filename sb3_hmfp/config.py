@@ -3,6 +3,7 @@
 import pathlib
 from typing import Any
 
+from stable_baselines3.common.utils import LinearSchedule
 from torch import nn
 
 #: The project's own rl-zoo style config file.
@@ -25,13 +26,21 @@ EXPERIMENT_KEYS = frozenset(
 )
 
 
-def linear_schedule(initial_value: float):
-    """rl-zoo's ``lin_<value>`` schedule: from ``initial_value`` down to 0 as progress goes 1 -> 0."""
+def parse_schedule(key: str, value: str) -> LinearSchedule:
+    """
+    rl-zoo's ``lin_<initial value>`` schedule string as SB3's ``LinearSchedule``: from the initial value down to 0
+    as the remaining progress goes from 1 to 0 (picklable, so that a saved model keeps it). The one parser of
+    such strings, for the main job's configs and for rl-zoo's (HMFP's own learning rates).
 
-    def schedule(progress_remaining: float) -> float:
-        return progress_remaining * initial_value
-
-    return schedule
+    :raises ValueError: naming ``key`` when ``value`` is not ``lin_<number>``
+    """
+    kind, _, initial = value.partition("_")
+    try:
+        if kind != "lin":
+            raise ValueError
+        return LinearSchedule(float(initial), 0.0, 1.0)
+    except ValueError:
+        raise ValueError(f"Invalid value for {key}: {value!r} (expected a number or 'lin_<initial value>')") from None
 
 
 def load_entry(env_id: str, path: str | pathlib.Path = DEFAULT_HYPERPARAMS) -> dict[str, Any]:
@@ -57,7 +66,7 @@ def to_hmfp_kwargs(entry: dict[str, Any]) -> dict[str, Any]:
     kwargs = {key: value for key, value in entry.items() if key not in EXPERIMENT_KEYS}
     for key, value in kwargs.items():
         if isinstance(value, str) and value.startswith("lin_"):
-            kwargs[key] = linear_schedule(float(value[len("lin_") :]))
+            kwargs[key] = parse_schedule(key, value)
     if isinstance(kwargs.get("policy_kwargs"), str):
         kwargs["policy_kwargs"] = eval(kwargs["policy_kwargs"], {"nn": nn, "dict": dict})
     return kwargs

@@ -14,6 +14,19 @@ import numpy as np
 AGENT_DIR = pathlib.Path(__file__).resolve().parent / "data" / "walker"
 
 
+def frozen_statistics(stats_path: str | pathlib.Path, env):
+    """
+    ``env`` (a VecEnv, or a VecNormalize whose own statistics are dropped) wrapped in the ``VecNormalize``
+    statistics saved at ``stats_path``, frozen for evaluation: not updated, rewards not normalised. The one
+    loader of a saved model's statistics, for the shipped agent and for the benchmark's best models.
+    """
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    env = VecNormalize.load(str(stats_path), env.venv if isinstance(env, VecNormalize) else env)
+    env.training, env.norm_reward = False, False
+    return env
+
+
 def load_agent(
     env_id: str = "BipedalWalker-v3",
     seed: int = 0,
@@ -34,14 +47,13 @@ def load_agent(
     """
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
     from sb3_hmfp import HMFP
 
     env = DummyVecEnv([lambda: Monitor(gym.make(env_id, render_mode=render_mode))])
     env.seed(seed)
-    env = VecNormalize.load(str(stats_path or AGENT_DIR / "vecnormalize.pkl"), env)
-    env.training, env.norm_reward = False, False
+    env = frozen_statistics(stats_path or AGENT_DIR / "vecnormalize.pkl", env)
     return HMFP.load(model_path or AGENT_DIR / "hmfp_walker.zip", env=env, device="cpu"), env
 
 

@@ -234,7 +234,8 @@ def markdown_table(summary: dict) -> str:
         lines.append(
             f"| {algo} | {row['finished']}/{row['runs']} | {_fmt(row.get('timesteps'), 0)} | {final} | {mean} | "
             f"{matched} | {best} | {best_model} | {hit} | {minutes} | {_fmt(row.get('train_minutes_max'))} | "
-            f"{_fmt(row.get('wall_minutes_max'))} | {_fmt(row.get('steps_per_second'), 0)} | {_fmt(row.get('peak_memory_mb'), 0)} |"
+            f"{_fmt(row.get('wall_minutes_max'))} | {_fmt(row.get('steps_per_second'), 0)} | "
+            f"{_fmt(row.get('peak_memory_mb'), 0)} |"
         )
     ratios = summary.get("speed_ratios", {})
     if ratios:
@@ -371,7 +372,8 @@ def runs_table(rows: list[dict]) -> str:
         )
         lines.append(
             f"| {row['run']}{'' if row['finished'] else ' (unfinished)'} | {row['timesteps']:,} | {row['episodes']:,} | "
-            f"{row['train_minutes']:.1f} | {_fmt(row['wall_minutes'])} | {_fmt(row['threshold_wall_minutes'])} | {pm(row['final_mean_return'], row['final_std_return'])} | {best_eval} | "
+            f"{row['train_minutes']:.1f} | {_fmt(row['wall_minutes'])} | {_fmt(row['threshold_wall_minutes'])} | "
+            f"{pm(row['final_mean_return'], row['final_std_return'])} | {best_eval} | "
             f"{pm(row['best_mean_return'], row['best_std_return'])} | {_fmt(row.get('max_episode_reward'))} | "
             f"{_fmt(row.get('max_avg100_reward'))} | {loss_text} | {_fmt(row.get('mean_velocity_last100'), 2)} | "
             f"{_fmt(row.get('max_velocity'), 2)} |"

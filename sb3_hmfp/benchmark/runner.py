@@ -284,7 +284,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
 
     def evaluate_best(n_episodes: int) -> tuple[float, float, list[float]] | None:
         """The best-evaluated model, loaded from its folder with its own normalisation, on fresh episodes."""
-        from stable_baselines3.common.vec_env import VecNormalize
+        from sb3_hmfp.pretrained import frozen_statistics
 
         folder = run_dir / "best"
         if state.get("best") is None or read_best(run_dir) != state["best"]:
@@ -293,8 +293,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         env = experiment.create_envs(1, eval_env=True, no_log=True)
         statistics = folder / spec.env_id / "vecnormalize.pkl"
         if statistics.exists():
-            env = VecNormalize.load(str(statistics), env.venv if isinstance(env, VecNormalize) else env)
-            env.training, env.norm_reward = False, False
+            env = frozen_statistics(statistics, env)
         env.seed(spec.seed + 20_000)
         try:
             return evaluate(n_episodes, agent, env)

@@ -4,9 +4,9 @@ from typing import Any
 
 from rl_zoo3 import hyperparams_opt, utils
 from rl_zoo3.exp_manager import ExperimentManager
-from rl_zoo3.utils import SimpleLinearSchedule
 
 from sb3_hmfp import HMFP
+from sb3_hmfp.config import parse_schedule
 from sb3_hmfp.zoo.sampler import convert_hmfp_params, sample_hmfp_params
 
 ALGO_NAME = "hmfp"
@@ -24,15 +24,8 @@ def preprocess_hmfp_schedules(hyperparams: dict[str, Any]) -> dict[str, Any]:
     """
     for key in SCHEDULE_KEYS:
         value = hyperparams.get(key)
-        if not isinstance(value, str):
-            continue
-        kind, _, initial = value.partition("_")
-        try:
-            if kind != "lin":
-                raise ValueError
-            hyperparams[key] = SimpleLinearSchedule(float(initial))
-        except ValueError:
-            raise ValueError(f"Invalid value for {key}: {value!r} (expected a number or 'lin_<initial value>')") from None
+        if isinstance(value, str):
+            hyperparams[key] = parse_schedule(key, value)
     return hyperparams
 
 
