@@ -483,15 +483,17 @@ def test_worker_with_another_protocol_than_the_study_is_refused(tmp_path):
 
 
 @pytest.mark.slow
-def test_runs_stop_when_the_benchmark_process_is_killed(tmp_path):
+@pytest.mark.parametrize("when", ["training", "starting"])
+def test_runs_stop_when_the_benchmark_process_is_killed(tmp_path, when):
     folder = tmp_path / "bench"
     options = "--env Pendulum-v1 --algos hmfp --seeds 0 --n-timesteps 100000 --eval-freq 1024 --eval-episodes 1"
     command = benchmark_command(*options.split(), "--refresh", "1", "--output", str(folder))
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    progress = folder / "hmfp_seed0" / "progress.json"
+    # Killed once the run trains, or while the run's process is still setting up (its folder just made).
+    sign = folder / "hmfp_seed0" / ("progress.json" if when == "training" else "")
     deadline = time.time() + 120
-    while time.time() < deadline and not progress.exists():
-        time.sleep(0.5)
+    while time.time() < deadline and not sign.exists():
+        time.sleep(0.05)
     process.kill()  # the benchmark process only, not its run's process
     process.wait()
     deadline = time.time() + 30

@@ -228,13 +228,15 @@ def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path |
     )
 
 
-def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
+def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None) -> dict:
     """
     Train, evaluate and checkpoint one run until ``spec.n_timesteps``; resume from its checkpoint
     if one exists; skip it if it already finished at that budget.
 
     :param spec: the run
     :param folder: the benchmark folder (the run lives in ``folder / spec.name``)
+    :param parent_pid: the benchmark process that started this run in a process of its own: the run stops as soon
+        as that process is gone (None: the parent this process has when the run starts)
     :return: the run's result (also in ``result.json``)
     """
     import torch as th
@@ -318,7 +320,10 @@ def run(spec: RunSpec, folder: str | pathlib.Path) -> dict:
         sync_best(run_dir, state, int(model.num_timesteps))
 
     clock = {"start": time.time(), "steps_at_start": int(model.num_timesteps)}
-    parent = os.getppid()
+    # Given by the benchmark process rather than read here: a benchmark killed while this process started would
+    # otherwise leave an orphan whose parent is already init, which nothing stops (and a restarted benchmark
+    # would run the same run beside it, in the same folder).
+    parent = os.getppid() if parent_pid is None else parent_pid
 
     def progress(status: str) -> None:
         last = state["curve"][-1] if state["curve"] else None

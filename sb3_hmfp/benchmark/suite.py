@@ -217,7 +217,7 @@ def run_in_own_process(spec: RunSpec, folder: pathlib.Path) -> dict:
     peak memory is its own (``ProcessPoolExecutor(max_tasks_per_child=1)`` does this from Python 3.11 only).
     """
     with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
-        return pool.submit(run, spec, folder).result()
+        return pool.submit(run, spec, folder, os.getpid()).result()
 
 
 def run_suite(
