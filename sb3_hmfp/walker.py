@@ -87,6 +87,11 @@ def restore_evaluations(callback: EvalCallback, log_path: pathlib.Path, steps: i
 RUN_FILES = ("checkpoints", "eval", "tb", "summary.json", "vecnormalize.pkl")
 
 
+def held_run_files(output: pathlib.Path) -> list[str]:
+    """The files and folders of a run that ``output`` holds (empty: none)."""
+    return [name for name in RUN_FILES if (output / name).exists()] + [p.name for p in output.glob("hmfp_*.zip")]
+
+
 def prepare_output(output: pathlib.Path, resume: bool, overwrite: bool) -> None:
     """
     Refuse to start a fresh run in a folder that holds one (it would mix the two), unless asked to resume it or
@@ -97,7 +102,7 @@ def prepare_output(output: pathlib.Path, resume: bool, overwrite: bool) -> None:
     """
     if output.exists() and not output.is_dir():
         raise UsageError(f"--output {output} is a file, not a folder")
-    held = [name for name in RUN_FILES if (output / name).exists()] + [p.name for p in output.glob("hmfp_*.zip")]
+    held = held_run_files(output)
     if not held or resume:
         return
     if not overwrite:
@@ -166,6 +171,13 @@ def train_walker(
     env = make_envs(env_id, n_envs, seed, normalize, training=True)
     eval_env = make_envs(env_id, 1, seed + 1000, normalize, training=False)
     previous = resume_point(checkpoints, normalize is not None) if resume else None
+    if resume and previous is None and held_run_files(output):
+        if (output / "summary.json").exists() or list(output.glob("hmfp_*.zip")):
+            # A finished run without a checkpoint: starting afresh would mix a new run with its models.
+            raise UsageError(f"{output} holds a run but no complete checkpoint to resume from: --overwrite starts afresh")
+        # A run killed before its first complete checkpoint: nothing to resume, nothing worth keeping.
+        print(f"No complete checkpoint in {output / 'checkpoints'}: starting afresh")
+        prepare_output(output, resume=False, overwrite=True)
     if previous is not None:
         steps, manifest = previous
         path, buffer, statistics, _ = checkpoint_files(checkpoints, "hmfp", steps)
@@ -265,23 +277,26 @@ def main(argv: list[str] | None = None) -> None:
     except UsageError as error:
         raise SystemExit(f"error: {error}") from None
     np.set_printoptions(precision=3)
-    train_walker(
-        args.output or f"runs/{args.env}",
-        env_id=args.env,
-        n_timesteps=args.n_timesteps,
-        seed=args.seed,
-        hyperparams=args.hyperparams,
-        eval_freq=args.eval_freq,
-        eval_episodes=args.eval_episodes,
-        final_eval_episodes=args.final_eval_episodes,
-        save_freq=args.save_freq,
-        resume=args.resume,
-        progress_bar=not args.no_progress_bar,
-        verbose=args.verbose,
-        name=args.name,
-        keep_checkpoints=args.keep_checkpoints,
-        overwrite=args.overwrite,
-    )
+    try:
+        train_walker(
+            args.output or f"runs/{args.env}",
+            env_id=args.env,
+            n_timesteps=args.n_timesteps,
+            seed=args.seed,
+            hyperparams=args.hyperparams,
+            eval_freq=args.eval_freq,
+            eval_episodes=args.eval_episodes,
+            final_eval_episodes=args.final_eval_episodes,
+            save_freq=args.save_freq,
+            resume=args.resume,
+            progress_bar=not args.no_progress_bar,
+            verbose=args.verbose,
+            name=args.name,
+            keep_checkpoints=args.keep_checkpoints,
+            overwrite=args.overwrite,
+        )
+    except UsageError as error:  # found once the run's folder is read (no checkpoint to resume from)
+        raise SystemExit(f"error: {error}") from None
 
 
 if __name__ == "__main__":

@@ -174,6 +174,18 @@ def test_resume_keeps_history_time_and_the_best_model_and_prunes_checkpoints(tmp
     assert history[-1] > 384 and history == sorted(history)  # the resumed piece evaluates on after the old ones
 
 
+def test_resume_without_a_complete_checkpoint_does_not_start_over_the_old_run(tmp_path, tiny_config):
+    from sb3_hmfp.checks import UsageError
+
+    output = tmp_path / "run"
+    train_walker(output, hyperparams=tiny_config, n_timesteps=256, **COMMON)
+    for manifest in (output / "checkpoints").glob("*.json"):
+        manifest.unlink()  # every checkpoint cut short
+    with pytest.raises(UsageError, match="holds a run but no complete checkpoint to resume from: --overwrite"):
+        train_walker(output, hyperparams=tiny_config, n_timesteps=512, resume=True, **COMMON)
+    assert (output / "hmfp_Pendulum-v1.zip").exists()  # the old run is untouched
+
+
 def test_resumed_eval_callback_replaces_the_best_model_only_with_a_better_one(tmp_path):
     from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.env_util import make_vec_env
