@@ -121,7 +121,9 @@ class RunCheckpointCallback(CheckpointCallback):
             manifest = pathlib.Path(self._checkpoint_path(extension="json"))
             write_json_atomically(manifest, {"timesteps": int(self.num_timesteps), "train_seconds": self.train_seconds()})
             for steps in complete_checkpoints(pathlib.Path(self.save_path), self.name_prefix)[self.keep :]:
-                for path in checkpoint_files(pathlib.Path(self.save_path), self.name_prefix, steps):
+                # The manifest first: a kill midway leaves an unmarked (incomplete) checkpoint, never a marked one
+                # whose files are gone.
+                for path in reversed(checkpoint_files(pathlib.Path(self.save_path), self.name_prefix, steps)):
                     path.unlink(missing_ok=True)
         return True
 

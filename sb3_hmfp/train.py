@@ -9,7 +9,7 @@ under the study name ``<algo>_<env>``, so that running the same command again co
 
 import sys
 
-from sb3_hmfp.zoo.cli import command_line, hide_password, prepare_train_args
+from sb3_hmfp.zoo.cli import command_line, hide_password, prepare_train_args, sweep_storage
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -34,10 +34,8 @@ def main(argv: list[str] | None = None) -> None:
 
 def journal_sweep(argv: list[str]) -> tuple[str, str] | None:
     """(journal file, study name) of a sweep on a journal file (None: no sweep, or a database storage)."""
-    if "-optimize" not in argv and "--optimize-hyperparameters" not in argv:
-        return None
-    storage, study = argv[argv.index("--storage") + 1], argv[argv.index("--study-name") + 1]
-    return (storage, study) if storage.endswith(".log") else None
+    sweep = sweep_storage(argv)
+    return sweep if sweep is not None and sweep[0].endswith(".log") else None
 
 
 if __name__ == "__main__":

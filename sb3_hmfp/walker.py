@@ -38,31 +38,66 @@ def make_envs(env_id: str, n_envs: int, seed: int, normalize: dict | None, train
     return env
 
 
+def readable_checkpoint(checkpoints: pathlib.Path, steps: int, normalize: bool) -> None:
+    """
+    :raises ValueError: naming what is wrong when the checkpoint at ``steps`` cannot be resumed from: its model zip
+        cut short or damaged, its replay buffer or statistics missing or unreadable
+    """
+    import pickle
+
+    from sb3_hmfp.hmfp.hmfp import check_model_zip
+
+    model, buffer, statistics, _ = checkpoint_files(checkpoints, "hmfp", steps)
+    check_model_zip(model)
+    for path in (buffer, statistics) if normalize else (buffer,):
+        if not path.exists():
+            raise ValueError(f"{path} is missing")
+        try:
+            with open(path, "rb") as file:
+                pickle.load(file)
+        except Exception as error:
+            raise ValueError(f"{path} cannot be read ({type(error).__name__})") from None
+
+
 def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict] | None:
     """
     The newest *complete* checkpoint in ``checkpoints`` (its manifest written last, every file there and
     readable) and its manifest. A checkpoint a kill cut short, or whose files are damaged, is skipped with a
-    one-line warning naming it.
+    one-line warning naming it. Without any complete one, the newest checkpoint written before manifests existed
+    (no manifest, every file readable) is taken, with a warning: its training time so far is not known.
 
     :param normalize: whether the run normalises (its checkpoints then hold VecNormalize statistics)
     """
-    from sb3_hmfp.hmfp.hmfp import check_model_zip
-
     complete = complete_checkpoints(checkpoints)
+    unmarked = []
     for path in sorted(checkpoints.glob("hmfp_*_steps.zip")):
         steps = path.name.split("_")[1]
         if steps.isdigit() and int(steps) not in complete:
-            print(f"warning: skipping the incomplete checkpoint {path} (the run stopped while writing it)")
+            unmarked.append(int(steps))
     for steps in complete:
-        model, buffer, statistics, manifest = checkpoint_files(checkpoints, "hmfp", steps)
         try:
-            check_model_zip(model)
-            missing = [f for f in (buffer, statistics if normalize else None) if f is not None and not f.exists()]
-            if missing:
-                raise ValueError(f"{missing[0]} is missing")
+            readable_checkpoint(checkpoints, steps, normalize)
+            manifest = checkpoint_files(checkpoints, "hmfp", steps)[3]
+            for other in unmarked:
+                if other > steps:
+                    print(
+                        f"warning: skipping the incomplete checkpoint {checkpoints / f'hmfp_{other}_steps.zip'} "
+                        "(the run stopped while writing it)"
+                    )
             return steps, json.loads(manifest.read_text())
         except (ValueError, OSError, json.JSONDecodeError) as error:
-            print(f"warning: skipping the checkpoint {model}: {error}")
+            print(f"warning: skipping the checkpoint {checkpoints / f'hmfp_{steps}_steps.zip'}: {error}")
+    for steps in sorted(unmarked, reverse=True):
+        try:
+            readable_checkpoint(checkpoints, steps, normalize)
+        except (ValueError, OSError) as error:
+            print(f"warning: skipping the incomplete checkpoint {checkpoints / f'hmfp_{steps}_steps.zip'}: {error}")
+            continue
+        print(
+            f"warning: {checkpoints / f'hmfp_{steps}_steps.zip'} has no manifest (written before manifests existed, "
+            "or by a run stopped just before its manifest): resuming from it; the training time so far is not known"
+        )
+        return steps, {"timesteps": steps, "train_seconds": 0.0}
     return None
 
 
@@ -87,9 +122,19 @@ def restore_evaluations(callback: EvalCallback, log_path: pathlib.Path, steps: i
 RUN_FILES = ("checkpoints", "eval", "tb", "summary.json", "vecnormalize.pkl")
 
 
-def held_run_files(output: pathlib.Path) -> list[str]:
-    """The files and folders of a run that ``output`` holds (empty: none)."""
-    return [name for name in RUN_FILES if (output / name).exists()] + [p.name for p in output.glob("hmfp_*.zip")]
+def held_run_files(output: pathlib.Path, models_only: bool = False) -> list[str]:
+    """The files and folders of a run that ``output`` holds (empty: none); ``models_only``: its saved models only."""
+    models = {p.name for p in output.glob("hmfp_*.zip")}
+    summary = output / "summary.json"
+    try:
+        named = json.loads(summary.read_text()).get("model") if summary.exists() else None
+    except (OSError, json.JSONDecodeError):
+        named = None
+    if named and (output / named).exists():
+        models.add(named)  # a model saved under --name
+    if models_only:
+        return sorted(models)
+    return [name for name in RUN_FILES if (output / name).exists()] + sorted(models)
 
 
 def prepare_output(output: pathlib.Path, resume: bool, overwrite: bool) -> None:
@@ -172,8 +217,13 @@ def train_walker(
     eval_env = make_envs(env_id, 1, seed + 1000, normalize, training=False)
     previous = resume_point(checkpoints, normalize is not None) if resume else None
     if resume and previous is None and held_run_files(output):
-        if (output / "summary.json").exists() or list(output.glob("hmfp_*.zip")):
-            # A finished run without a checkpoint: starting afresh would mix a new run with its models.
+        if (
+            (output / "summary.json").exists()
+            or held_run_files(output, models_only=True)
+            or list(checkpoints.glob("hmfp_*_steps.zip"))
+        ):
+            # A finished run, or checkpoints that cannot be read: starting afresh would mix a new run with the old
+            # one, or delete what might still be saved by hand.
             raise UsageError(f"{output} holds a run but no complete checkpoint to resume from: --overwrite starts afresh")
         # A run killed before its first complete checkpoint: nothing to resume, nothing worth keeping.
         print(f"No complete checkpoint in {output / 'checkpoints'}: starting afresh")

@@ -180,10 +180,23 @@ def test_resume_without_a_complete_checkpoint_does_not_start_over_the_old_run(tm
     output = tmp_path / "run"
     train_walker(output, hyperparams=tiny_config, n_timesteps=256, **COMMON)
     for manifest in (output / "checkpoints").glob("*.json"):
-        manifest.unlink()  # every checkpoint cut short
+        manifest.unlink()  # every checkpoint cut short: no manifest, and a model zip cut in half
+    for model in (output / "checkpoints").glob("hmfp_*_steps.zip"):
+        model.write_bytes(model.read_bytes()[: model.stat().st_size // 2])
     with pytest.raises(UsageError, match="holds a run but no complete checkpoint to resume from: --overwrite"):
         train_walker(output, hyperparams=tiny_config, n_timesteps=512, resume=True, **COMMON)
-    assert (output / "hmfp_Pendulum-v1.zip").exists()  # the old run is untouched
+    assert (output / "hmfp_Pendulum-v1.zip").exists() and list((output / "checkpoints").iterdir())  # all kept
+
+
+def test_checkpoints_from_before_manifests_still_resume(tmp_path, tiny_config, capsys):
+    output = tmp_path / "run"
+    train_walker(output, hyperparams=tiny_config, n_timesteps=256, **COMMON)
+    for manifest in (output / "checkpoints").glob("*.json"):
+        manifest.unlink()  # as SB3's CheckpointCallback alone wrote them
+    summary = train_walker(output, hyperparams=tiny_config, n_timesteps=384, resume=True, **COMMON)
+    out = capsys.readouterr().out
+    assert "hmfp_256_steps.zip has no manifest" in out and "Resuming from" in out
+    assert summary["timesteps"] == 384
 
 
 def test_resumed_eval_callback_replaces_the_best_model_only_with_a_better_one(tmp_path):

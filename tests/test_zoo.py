@@ -252,7 +252,10 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
             "--storage postgresql://user@127.0.0.1:1/db?password=***: cannot reach the database",
         ),
         (["--algo", "hmfp", "--env", "Pendulum-v1", "-n", "-5"], "-n/--n-timesteps must be a positive number, got -5"),
-        (["--algo", "hmfp", "--env", "Pendulum-v1", "-params", "n_steps:abc"], "-params 'n_steps:abc': 'abc' is not a value"),
+        (
+            ["--algo", "hmfp", "--env", "Pendulum-v1", "-params", "n_steps:abc"],
+            "-params 'n_steps:abc': 'abc' is not a value rl-zoo can read (NameError)",
+        ),
         (
             ["--algo", "hmfp", "--env", "Pendulum-v1", "-i", "missing.zip"],
             "-i/--trained-agent missing.zip: no such model file",

@@ -142,15 +142,13 @@ def run_worker(
     ran = 0
     while study.get_trials(deepcopy=False, states=[TrialState.WAITING]):
         trial = study.ask()
-        name = trial.suggest_categorical("run", sorted(by_name))
-        taken = [
-            other
-            for other in study.get_trials(deepcopy=False, states=[TrialState.RUNNING, TrialState.COMPLETE])
-            if other.number != trial.number and other.params.get("run") == name
-        ]
-        if taken:  # another worker took the last waiting run meanwhile: this trial is a fresh one, not a run
+        # An enqueued trial carries its run as fixed parameters (read through the public FrozenTrial); a trial
+        # without them is a fresh one: another worker took the last waiting run meanwhile.
+        frozen = next(t for t in study.get_trials(deepcopy=False) if t.number == trial.number)
+        if "fixed_params" not in frozen.system_attrs:
             study.tell(trial, state=TrialState.FAIL)
             break
+        name = trial.suggest_categorical("run", sorted(by_name))
         spec = by_name[name]
         try:
             result = run(spec, folder)

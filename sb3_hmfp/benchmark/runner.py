@@ -236,7 +236,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
     :param spec: the run
     :param folder: the benchmark folder (the run lives in ``folder / spec.name``)
     :param parent_pid: the benchmark process that started this run in a process of its own: the run stops as soon
-        as that process is gone (None: the parent this process has when the run starts)
+        as that process is gone (None: the run is in the benchmark's own process, and nothing is watched)
     :return: the run's result (also in ``result.json``)
     """
     import torch as th
@@ -323,7 +323,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
     # Given by the benchmark process rather than read here: a benchmark killed while this process started would
     # otherwise leave an orphan whose parent is already init, which nothing stops (and a restarted benchmark
     # would run the same run beside it, in the same folder).
-    parent = os.getppid() if parent_pid is None else parent_pid
+    parent = parent_pid
 
     def progress(status: str) -> None:
         last = state["curve"][-1] if state["curve"] else None
@@ -363,7 +363,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
             self.segment_start = time.time()
 
         def _on_step(self) -> bool:
-            if os.getppid() != parent:
+            if parent is not None and os.getppid() != parent:
                 # The benchmark process that started this run was killed: stop now, as it would have had us
                 # stop, rather than go on as an orphan (a restarted benchmark would run this run twice).
                 os._exit(1)

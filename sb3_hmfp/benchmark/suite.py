@@ -235,7 +235,8 @@ def run_suite(
     """
     folder = pathlib.Path(folder)
     check_folder(folder, specs, command or " ".join(sys.argv))
-    with concurrent.futures.ThreadPoolExecutor(max_workers=n_jobs) as pool:
+    pool = concurrent.futures.ThreadPoolExecutor(max_workers=n_jobs)
+    try:
         futures = {pool.submit(run_in_own_process, spec, folder): spec for spec in specs}
         pending = set(futures)
         while pending:
@@ -243,6 +244,11 @@ def run_suite(
             for future in done:
                 future.result()  # a failed run stops the benchmark with its own error
             show("\n".join([time.strftime("%H:%M:%S"), *progress_lines(folder, specs)]))
+    except BaseException:
+        # A failed run or Ctrl-C: the queued runs must not start (each would train for hours).
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
     return [json.loads((folder / spec.name / "result.json").read_text()) for spec in specs]
 
 

@@ -85,23 +85,21 @@ def check_hmfp_hyperparams(overrides: dict[str, Any]) -> None:
 
 def check_params_values(items: list[str]) -> None:
     """
-    Refuse ``-params`` items that rl-zoo could not read: each must be ``name:value`` with a Python literal value
-    (a number, a string in quotes, a bool, a dict...), or a schedule string such as ``lin_0.001``, as rl-zoo
-    evaluates them.
+    Refuse ``-params`` items that rl-zoo could not read: each must be ``name:value``, the value a Python
+    expression (rl-zoo evaluates it: a number, a quoted string such as ``'lin_0.001'``, ``dict(...)``, ``nn.Tanh``).
     """
-    import ast
+    from rl_zoo3 import utils as rl_zoo3_utils
 
     for item in items:
         name, sep, value = item.partition(":")
         if not sep or not name:
             raise UsageError(f"-params {item!r}: expected name:value")
-        if value.startswith(("lin_", "dict(", "nn.")):
-            continue
         try:
-            ast.literal_eval(value)
-        except (ValueError, SyntaxError):
+            eval(value, dict(vars(rl_zoo3_utils)))  # as rl-zoo's StoreDict evaluates it, in rl_zoo3.utils' namespace
+        except Exception as error:
+            hint = f" (a schedule is a string: {name}:\"'{value}'\")" if value.startswith("lin_") else ""
             raise UsageError(
-                f"-params {item!r}: {value!r} is not a value (a number, True/False, None, or a quoted string)"
+                f"-params {item!r}: {value!r} is not a value rl-zoo can read ({type(error).__name__}){hint}"
             ) from None
 
 
@@ -176,11 +174,15 @@ def move_password_to_environment(storage: str) -> str:
     the sweep report) holds the password. Other URLs are returned unchanged.
     """
     from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
 
     if "://" not in storage:  # a journal file: no password
         return storage
     storage = with_psycopg_driver(storage)
-    url = make_url(storage)
+    try:
+        url = make_url(storage)
+    except (ArgumentError, ValueError):  # malformed: nothing to move (check_storage says what is wrong)
+        return storage
     in_query = [key for key in url.query if key.lower() in PASSWORD_QUERY_KEYS]
     if url.get_backend_name() != "postgresql" or (url.password is None and not in_query):
         return storage
@@ -225,6 +227,23 @@ def _train_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def split_equals(argv: list[str]) -> list[str]:
+    """``--flag=value`` tokens as ``--flag value``, as argparse reads both, so that a value can be found and replaced."""
+    out: list[str] = []
+    for token in argv:
+        if token.startswith("--") and "=" in token:
+            out.extend(token.split("=", 1))
+        else:
+            out.append(token)
+    return out
+
+
+def sweep_storage(argv: list[str]) -> tuple[str, str] | None:
+    """(storage, study name) of a sweep's arguments as ``prepare_train_args`` returns them (None: no sweep)."""
+    args, _ = _train_parser().parse_known_args(argv)
+    return (args.storage, args.study_name) if args.optimize_hyperparameters else None
+
+
 def prepare_train_args(argv: list[str]) -> list[str]:
     """
     Check ``rl_zoo3.train`` arguments and add the HMFP defaults; return the arguments to hand to rl-zoo.
@@ -235,6 +254,7 @@ def prepare_train_args(argv: list[str]) -> list[str]:
     register()
     if any(flag in argv for flag in ("-h", "--help")):
         return argv
+    argv = split_equals(argv)
     try:
         args, _ = _train_parser().parse_known_args(argv)
     except SystemExit:

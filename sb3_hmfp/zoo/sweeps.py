@@ -19,7 +19,7 @@ import pathlib
 import socket
 import threading
 import time
-from datetime import datetime, timezone
+from datetime import datetime
 
 #: How often a worker touches its liveness file, in seconds; a file older than 3 times this is a dead worker's.
 LIVENESS_SECONDS = 5.0
@@ -73,19 +73,22 @@ def fail_dead_workers_trials(journal: str | pathlib.Path, study_name: str, grace
         study_id = storage.get_study_id_from_name(study_name)
     except KeyError:
         return []
+    from optuna.exceptions import UpdateFinishedTrialError
+
     failed = []
-    now = datetime.now()
     for trial in storage.get_all_trials(study_id, deepcopy=False, states=(TrialState.RUNNING,)):
         worker = trial.user_attrs.get(WORKER_ATTR)
         if worker is None:
             started = trial.datetime_start
-            if started is not None and started.tzinfo is not None:
-                now = datetime.now(timezone.utc)
+            now = datetime.now(started.tzinfo) if started is not None else None
             if started is None or (now - started).total_seconds() < grace_seconds:
                 continue
         elif is_alive(journal, worker):
             continue
-        storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
+        try:
+            storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
+        except (UpdateFinishedTrialError, KeyError):  # another worker starting at the same time failed it first
+            continue
         failed.append(trial.number)
     return failed
 
