@@ -26,11 +26,10 @@ import pathlib
 import resource
 import shutil
 import time
-from typing import Any
 
 import numpy as np
 
-from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
+from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback, write_json_atomically
 
 #: First-evaluation thresholds for time-to-threshold ("solved" levels; Pendulum's is a common target).
 THRESHOLDS = {
@@ -83,12 +82,6 @@ class RunSpec:
     @property
     def name(self) -> str:
         return f"{self.algo}_seed{self.seed}"
-
-
-def _write_json(path: pathlib.Path, data: Any) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1))
-    os.replace(tmp, path)
 
 
 def _write_csv(path: pathlib.Path, rows: list[dict]) -> None:
@@ -170,7 +163,7 @@ def sync_best(run_dir: pathlib.Path, state: dict, checkpoint_timesteps: int) -> 
     tmp = run_dir / "best.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
     shutil.copytree(run_dir / "checkpoint", tmp, ignore=shutil.ignore_patterns("replay_buffer.pkl", "state.json"))
-    _write_json(tmp / "best.json", best)
+    write_json_atomically(tmp / "best.json", best)
     replace_folder(tmp, run_dir / "best")
 
 
@@ -314,7 +307,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
             (tmp / spec.env_id).mkdir()
             vec_normalize.save(str(tmp / spec.env_id / "vecnormalize.pkl"))
         state["wall_seconds"] = wall_seconds()
-        _write_json(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
+        write_json_atomically(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
         replace_folder(tmp, run_dir / "checkpoint")
         write_curves(run_dir, state)
         sync_best(run_dir, state, int(model.num_timesteps))
@@ -329,7 +322,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         last = state["curve"][-1] if state["curve"] else None
         trained = model.num_timesteps - clock["steps_at_start"]
         seconds = time.time() - clock["start"]
-        _write_json(
+        write_json_atomically(
             run_dir / "progress.json",
             {
                 "run": spec.name,
@@ -439,7 +432,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
     }
     result["wall_seconds"] = wall_seconds()
-    _write_json(result_path, result)  # curve.csv and episodes.csv: written by the last save_checkpoint()
+    write_json_atomically(result_path, result)  # curve.csv and episodes.csv: written by the last save_checkpoint()
     progress("finished")
     model.get_env().close()
     eval_env.close()

@@ -15,7 +15,8 @@ import sys
 import time
 from importlib import metadata
 
-from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, _write_json, is_finished, run
+from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, is_finished, run
+from sb3_hmfp.callbacks import write_json_atomically
 from sb3_hmfp.checks import UsageError, check_distinct, check_env, check_positive
 from sb3_hmfp.zoo.cli import check_algo, check_config_entry, config_path
 
@@ -171,7 +172,7 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
         }
     )
     meta["runs"] = sorted(set(meta.get("runs", [])) | {s.name for s in specs})
-    _write_json(meta_path, meta)  # atomically: a kill here leaves the previous meta.json
+    write_json_atomically(meta_path, meta)  # atomically: a kill here leaves the previous meta.json
     return meta
 
 
