@@ -1,13 +1,13 @@
 """Callbacks for HMFP and its peers: the paper's per-episode curves, and the main job's checkpoints."""
 
-import json
-import os
 import pathlib
 import re
 import time
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
+
+from sb3_hmfp.checkpoints import fsync_path, write_json_atomically
 
 #: BipedalWalker's observation[2] is 0.3 * hull_velocity_x * (VIEWPORT_W / SCALE) / FPS = 0.12 * v_x,
 #: with v_x the hull's horizontal velocity in Box2D world units (metres) per second.
@@ -92,8 +92,9 @@ class RunCheckpointCallback(CheckpointCallback):
     """
     SB3's ``CheckpointCallback`` (model, replay buffer, VecNormalize statistics every ``save_freq`` calls) plus
     what a resumed run needs to lose nothing: a manifest ``<prefix>_<steps>_steps.json``, written last and
-    atomically, which marks the checkpoint complete and holds the training time so far; and retention of the
-    newest ``keep`` complete checkpoints (older ones are deleted).
+    atomically once the checkpoint's files are flushed to disk, which marks the checkpoint complete and holds the
+    training time so far; and retention of the newest ``keep`` complete checkpoints (older ones are deleted).
+    The protocol is ``sb3_hmfp.checkpoints``'.
 
     :param save_freq: checkpoint every this many calls (env steps of one env)
     :param save_path: folder of the checkpoints
@@ -118,6 +119,10 @@ class RunCheckpointCallback(CheckpointCallback):
         saving = self.n_calls % self.save_freq == 0
         super()._on_step()
         if saving:
+            folder = pathlib.Path(self.save_path)
+            for path in checkpoint_files(folder, self.name_prefix, int(self.num_timesteps))[:3]:
+                if path.exists():  # no statistics without VecNormalize
+                    fsync_path(path)
             manifest = pathlib.Path(self._checkpoint_path(extension="json"))
             write_json_atomically(manifest, {"timesteps": int(self.num_timesteps), "train_seconds": self.train_seconds()})
             for steps in complete_checkpoints(pathlib.Path(self.save_path), self.name_prefix)[self.keep :]:
@@ -126,16 +131,6 @@ class RunCheckpointCallback(CheckpointCallback):
                 for path in reversed(checkpoint_files(pathlib.Path(self.save_path), self.name_prefix, steps)):
                     path.unlink(missing_ok=True)
         return True
-
-
-def write_json_atomically(path: pathlib.Path, data: dict) -> None:
-    """Write ``data`` as JSON to ``path`` so that a kill leaves either the old file or the new one, never half of one."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as file:
-        json.dump(data, file, indent=1)
-        file.flush()
-        os.fsync(file.fileno())
-    os.replace(tmp, path)
 
 
 def checkpoint_files(folder: pathlib.Path, prefix: str, steps: int) -> list[pathlib.Path]:

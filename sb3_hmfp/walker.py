@@ -24,6 +24,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize, sync_envs_nor
 
 from sb3_hmfp import HMFP
 from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, complete_checkpoints
+from sb3_hmfp.checkpoints import check_readable, save_durably, write_json_atomically
 from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, to_hmfp_kwargs
 
@@ -43,20 +44,8 @@ def readable_checkpoint(checkpoints: pathlib.Path, steps: int, normalize: bool) 
     :raises ValueError: naming what is wrong when the checkpoint at ``steps`` cannot be resumed from: its model zip
         cut short or damaged, its replay buffer or statistics missing or unreadable
     """
-    import pickle
-
-    from sb3_hmfp.hmfp.hmfp import check_model_zip
-
     model, buffer, statistics, _ = checkpoint_files(checkpoints, "hmfp", steps)
-    check_model_zip(model)
-    for path in (buffer, statistics) if normalize else (buffer,):
-        if not path.exists():
-            raise ValueError(f"{path} is missing")
-        try:
-            with open(path, "rb") as file:
-                pickle.load(file)
-        except Exception as error:
-            raise ValueError(f"{path} cannot be read ({type(error).__name__})") from None
+    check_readable(model, (buffer, statistics) if normalize else (buffer,))
 
 
 def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict] | None:
@@ -266,9 +255,9 @@ def train_walker(
 
     output.mkdir(parents=True, exist_ok=True)
     model_path = output / f"{name or model_name(env_id)}.zip"
-    model.save(model_path)
+    save_durably(model.save, model_path)
     if isinstance(env, VecNormalize):
-        env.save(str(output / "vecnormalize.pkl"))
+        save_durably(lambda path: env.save(str(path)), output / "vecnormalize.pkl")
     sync_envs_normalization(env, eval_env)
     mean, std = evaluate_policy(model, eval_env, n_eval_episodes=final_eval_episodes, deterministic=True)
     summary = {
@@ -281,7 +270,7 @@ def train_walker(
         "seed": seed,
         "model": model_path.name,
     }
-    (output / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json_atomically(output / "summary.json", summary)
     print(
         f"{env_id}: mean return {mean:.1f} +/- {std:.1f} over {final_eval_episodes} episodes "
         f"after {model.num_timesteps} steps ({train_seconds:.0f} s); model saved to {model_path}"

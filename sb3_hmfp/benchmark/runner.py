@@ -29,7 +29,8 @@ import time
 
 import numpy as np
 
-from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback, write_json_atomically
+from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
+from sb3_hmfp.checkpoints import check_readable, fsync_path, write_json_atomically
 
 #: First-evaluation thresholds for time-to-threshold ("solved" levels; Pendulum's is a common target).
 THRESHOLDS = {
@@ -113,16 +114,38 @@ def peak_memory_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def latest_checkpoint(run_dir: pathlib.Path) -> pathlib.Path | None:
-    """The run's complete checkpoint folder (a kill during a save leaves the previous one in ``.old``)."""
+def latest_checkpoint(run_dir: pathlib.Path, verify: bool = True) -> pathlib.Path | None:
+    """
+    The run's newest complete checkpoint folder: ``checkpoint``, or ``checkpoint.old`` where a kill during a save
+    left the previous one there. A folder is complete when its ``state.json`` (written last) is there and, with
+    ``verify``, its files read back; one that does not is skipped with a one-line warning naming it.
+
+    :param verify: read the model, replay buffer and statistics back (to resume from them); without it, only
+        ``state.json`` is looked for (to report on the run)
+    """
     for name in ("checkpoint", "checkpoint.old"):
-        if (run_dir / name / "state.json").exists():
-            return run_dir / name
+        folder = run_dir / name
+        if not (folder / "state.json").exists():
+            continue
+        if not verify:
+            return folder
+        pickles = [path for path in (folder / "replay_buffer.pkl", *folder.glob("*/vecnormalize.pkl")) if path.exists()]
+        try:
+            check_readable(folder / "model.zip", tuple(pickles))
+            json.loads((folder / "state.json").read_text())
+        except (ValueError, OSError) as error:
+            print(f"warning: skipping the checkpoint {folder}: {error}", flush=True)
+            continue
+        return folder
     return None
 
 
 def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
-    """Swap ``tmp`` in as ``current``; a kill midway leaves ``current.old``, which ``restore_folders`` puts back."""
+    """
+    Swap ``tmp`` in as ``current``, once every file in it is on disk; a kill midway leaves ``current.old``, which
+    ``restore_folders`` puts back.
+    """
+    fsync_path(tmp)
     old = current.with_name(current.name + ".old")
     if current.exists():
         shutil.rmtree(old, ignore_errors=True)
@@ -190,8 +213,9 @@ def stop_reason(timesteps: int, episodes: int, train_seconds: float, spec: RunSp
     return "n_timesteps"
 
 
-def read_state(run_dir: pathlib.Path) -> dict | None:
-    checkpoint = latest_checkpoint(run_dir)
+def read_state(run_dir: pathlib.Path, checkpoint: pathlib.Path | None = None) -> dict | None:
+    """The state that the run's checkpoint holds (``checkpoint``, or the newest one found; None: no checkpoint)."""
+    checkpoint = checkpoint or latest_checkpoint(run_dir, verify=False)
     return None if checkpoint is None else json.loads((checkpoint / "state.json").read_text())
 
 
@@ -249,7 +273,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
 
     restore_folders(run_dir)
     checkpoint = latest_checkpoint(run_dir)
-    state = read_state(run_dir) or {"train_seconds": 0.0, "curve": [], "episodes": []}
+    state = (read_state(run_dir, checkpoint) if checkpoint else None) or {"train_seconds": 0.0, "curve": [], "episodes": []}
     # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the sessions that
     # ran it: what a user waits for. Time after the last checkpoint of a killed session is not counted. A run
     # resumed from a checkpoint made before wall-clock was recorded has none (None), not a partial figure.

@@ -3,7 +3,6 @@
 import io
 import json
 import pathlib
-import zipfile
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -20,6 +19,7 @@ from stable_baselines3.common.utils import FloatSchedule, get_parameters_by_name
 from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
 from torch.nn import functional as F
 
+from sb3_hmfp.checkpoints import check_model_zip
 from sb3_hmfp.hmfp.policies import MU_BOUNDS, CnnPolicy, HMFPPolicy, MlpPolicy, MultiInputPolicy, hmfp_policy_class
 
 SelfHMFP = TypeVar("SelfHMFP", bound="HMFP")
@@ -604,35 +604,6 @@ class HMFP(PPO):
                 f"{path} is not an HMFP model (its policy class is {saved_by}); load it with the algorithm that saved it"
             )
         return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)
-
-
-def check_model_zip(path: str | pathlib.Path | io.BufferedIOBase) -> None:
-    """
-    Refuse, with one line naming the file, a model zip that is cut short or damaged. A truncated SB3 zip is
-    otherwise misread: ``zipfile`` finds the end record of ``policy.pth``, a zip stored inside it, and reads that
-    archive instead, which has no ``data`` entry. File objects are left to SB3.
-
-    :raises ValueError: when ``path`` is no zip, a truncated or corrupt one, or a zip that is no SB3 model
-    """
-    if isinstance(path, io.IOBase):
-        return
-    path = pathlib.Path(path)
-    if not path.exists() and path.with_name(path.name + ".zip").exists():
-        path = path.with_name(path.name + ".zip")  # as SB3's ``open_path`` completes the suffix
-    if not path.exists():
-        return  # SB3 says so itself
-    try:
-        with zipfile.ZipFile(path) as archive:
-            names = archive.namelist()
-            damaged = archive.testzip() if "data" in names else None
-    except (zipfile.BadZipFile, EOFError, OSError) as error:
-        raise ValueError(f"{path} is not a model zip, or a corrupt one ({error})") from None
-    if "data" not in names:
-        if any(name.endswith("data.pkl") for name in names):
-            raise ValueError(f"{path} is corrupt: the file is truncated (only an archive stored inside it can be read)")
-        raise ValueError(f"{path} is a zip but not a Stable-Baselines3 model (it has no 'data' entry)")
-    if damaged is not None:
-        raise ValueError(f"{path} is corrupt: its entry {damaged!r} fails its checksum")
 
 
 def _check_hyperparameters(params: dict[str, Any]) -> None:

@@ -1,0 +1,139 @@
+"""The run protocol's files (``sb3_hmfp.checkpoints``), as the main job and the benchmark runner use them."""
+
+import json
+import os
+import pathlib
+import shutil
+
+import pytest
+import yaml
+
+from sb3_hmfp import checkpoints
+from sb3_hmfp.benchmark.__main__ import main as benchmark_main
+from sb3_hmfp.benchmark.runner import RunSpec, latest_checkpoint, run
+from sb3_hmfp.walker import train_walker
+
+TINY_RUN = [
+    "--env", "Pendulum-v1", "--algos", "hmfp", "--seeds", "0", "--n-timesteps", "1024", "--eval-freq", "512",
+    "--eval-episodes", "1", "--final-eval-episodes", "1", "--refresh", "1",
+]  # fmt: skip
+
+
+@pytest.fixture
+def fsynced(monkeypatch):
+    """The names of the files flushed with ``os.fsync``, in order, and the order of every write of a manifest."""
+    events: list[str] = []
+    real_fsync, real_replace = os.fsync, os.replace
+
+    def fsync(descriptor: int) -> None:
+        events.append("fsync " + os.readlink(f"/proc/self/fd/{descriptor}"))
+        real_fsync(descriptor)
+
+    def replace(source, destination) -> None:
+        events.append(f"replace {os.path.abspath(destination)}")
+        real_replace(source, destination)
+
+    monkeypatch.setattr(checkpoints.os, "fsync", fsync)
+    monkeypatch.setattr(checkpoints.os, "replace", replace)
+    return events
+
+
+def test_main_job_flushes_every_checkpoint_file_before_its_manifest(tmp_path, fsynced):
+    config = tmp_path / "hmfp.yml"
+    entry = dict(
+        n_timesteps=256, policy="MlpPolicy", n_envs=2, normalize="dict(norm_obs=True, norm_reward=False)", n_steps=64,
+        batch_size=64, n_off_policy_updates=2, learning_starts=0,
+        policy_kwargs="dict(net_arch=dict(pi=[16], vf=[16], qf=[16]))",
+    )  # fmt: skip
+    config.write_text(yaml.safe_dump({"Pendulum-v1": entry}))
+    output = tmp_path / "run"
+    train_walker(
+        output, env_id="Pendulum-v1", hyperparams=config, save_freq=128, eval_freq=10_000, final_eval_episodes=1,
+        progress_bar=False,
+    )  # fmt: skip
+    folder = (output / "checkpoints").resolve()
+    for steps in (128, 256):
+        manifest = events_index(fsynced, f"replace {folder / f'hmfp_{steps}_steps.json'}")
+        for kind in ("", "replay_buffer_", "vecnormalize_"):
+            name = f"hmfp_{kind}{steps}_steps." + ("zip" if not kind else "pkl")
+            assert events_index(fsynced, f"fsync {folder / name}") < manifest, name
+    # The final model and statistics: flushed under a temporary name, then renamed.
+    model = (output / "hmfp_Pendulum-v1.zip").resolve()
+    assert events_index(fsynced, f"fsync {model.with_name('hmfp_Pendulum-v1.tmp.zip')}") < events_index(
+        fsynced, f"replace {model}"
+    )
+    assert not list(output.glob("*.tmp*"))
+
+
+def test_benchmark_flushes_a_checkpoint_folder_before_swapping_it_in(tmp_path, fsynced):
+    # In this process (the benchmark command runs each run in a process of its own, out of the fixture's reach).
+    run(RunSpec("hmfp", "Pendulum-v1", 0, 1024, eval_freq=512, eval_episodes=1, final_eval_episodes=1), tmp_path / "bench")
+    tmp = (tmp_path / "bench" / "hmfp_seed0" / "checkpoint.tmp").resolve()
+    swaps = [i for i, event in enumerate(fsynced) if event == f"fsync {tmp}"]  # the folder itself: its entries
+    assert len(swaps) == 3  # checkpoints at 512 and 1024 steps, and the last one after training
+    for before, swap in zip([-1, *swaps], swaps):
+        flushed = {pathlib.Path(event.split(" ", 1)[1]).name for event in fsynced[before + 1 : swap] if f"{tmp}/" in event}
+        assert flushed >= {"model.zip", "replay_buffer.pkl", "state.json"}
+
+
+def events_index(events: list[str], event: str) -> int:
+    assert event in events, f"{event!r} never happened"
+    return events.index(event)
+
+
+@pytest.fixture(scope="module")
+def finished_benchmark(tmp_path_factory) -> pathlib.Path:
+    folder = tmp_path_factory.mktemp("finished") / "bench"
+    benchmark_main([*TINY_RUN, "--output", str(folder)])
+    return folder
+
+
+@pytest.mark.parametrize("damage", ["truncated model", "truncated replay buffer", "missing model"])
+def test_benchmark_resume_skips_a_damaged_checkpoint_with_one_line(finished_benchmark, tmp_path, damage, capsys):
+    folder = tmp_path / "bench"
+    shutil.copytree(finished_benchmark, folder)
+    run = folder / "hmfp_seed0"
+    state = json.loads((run / "checkpoint" / "state.json").read_text())
+    # A checkpoint that a full disk (or a failing one) damaged, beside the complete one before it.
+    shutil.copytree(run / "checkpoint", run / "checkpoint.old")
+    name = {"truncated model": "model.zip", "truncated replay buffer": "replay_buffer.pkl", "missing model": "model.zip"}
+    path = run / "checkpoint" / name[damage]
+    if damage == "missing model":
+        path.unlink()
+    else:
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    capsys.readouterr()
+    assert latest_checkpoint(run) == run / "checkpoint.old"
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("warning:")]
+    assert len(lines) == 1 and str(run / "checkpoint") in lines[0] and name[damage] in lines[0]
+    assert latest_checkpoint(run, verify=False) == run / "checkpoint"  # the report only reads state.json
+
+    if damage != "truncated model":
+        return
+    (run / "result.json").unlink()
+    benchmark_main([*TINY_RUN, "--output", str(folder)])  # resumes from the good one and finishes
+    result = json.loads((run / "result.json").read_text())
+    assert result["timesteps"] == state["timesteps"] == 1024
+
+
+def test_a_save_that_fails_midway_leaves_the_previous_file(tmp_path):
+    path = tmp_path / "model.zip"
+    path.write_bytes(b"the previous model")
+
+    def failing_save(tmp: pathlib.Path) -> None:
+        tmp.write_bytes(b"half of a new")
+        raise OSError("No space left on device")
+
+    with pytest.raises(OSError, match="No space"):
+        checkpoints.save_durably(failing_save, path)
+    assert path.read_bytes() == b"the previous model"
+    checkpoints.save_durably(lambda tmp: tmp.write_bytes(b"new"), path)
+    assert path.read_bytes() == b"new" and sorted(p.name for p in tmp_path.iterdir()) == ["model.tmp.zip", "model.zip"][1:]
+
+
+def test_check_readable_names_the_file_that_is_wrong(tmp_path):
+    with pytest.raises(ValueError, match="model.zip is missing"):
+        checkpoints.check_readable(tmp_path / "model.zip")
+    (tmp_path / "model.zip").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="model.zip is not a model zip"):
+        checkpoints.check_readable(tmp_path / "model.zip")
