@@ -2,6 +2,7 @@
 
 import os
 import pathlib
+import random
 import signal
 import socket
 import subprocess
@@ -196,6 +197,31 @@ def test_killed_sweep_keeps_its_trials_and_goes_on(tmp_path):
     # The restarted worker, with the same --seed, did not draw its predecessor's configurations again.
     configurations = [tuple(sorted(t.params.items())) for t in complete]
     assert len(set(configurations)) == len(configurations)
+
+
+@pytest.mark.slow
+def test_sweep_killed_at_random_moments_always_goes_on(tmp_path):
+    storage = str(tmp_path / "study.log")
+    wanted = 12
+    command = SWEEP + ["--storage", storage, "--study-name", "killed", "--seed", "5", "--max-total-trials", str(wanted)]
+    rng = random.Random(1)
+    complete_after_each_kill = []
+    for _ in range(5):
+        worker = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        time.sleep(rng.uniform(2.0, 7.0))  # at start-up, inside a trial, between trials, while the journal is written
+        worker.send_signal(signal.SIGKILL)
+        _, err = worker.communicate()
+        assert worker.returncode in (0, -signal.SIGKILL), err[-2000:]  # a restarted worker never fails
+        complete_after_each_kill.append(len(complete_trials(storage, "killed")) if os.path.exists(storage) else 0)
+    assert complete_after_each_kill == sorted(complete_after_each_kill)  # complete trials are never lost
+    finished = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert finished.returncode == 0, finished.stderr[-2000:]
+    complete = complete_trials(storage, "killed")
+    assert len(complete) == wanted  # --max-total-trials counts complete trials, whatever the kills left behind
+    assert not trials_in(storage, "killed", TrialState.RUNNING)
+    assert trials_in(storage, "killed", TrialState.FAIL)  # some kill did land inside a trial, which was failed
+    configurations = [tuple(sorted(t.params.items())) for t in complete]
+    assert len(set(configurations)) == len(configurations)  # no restarted worker repeated a completed configuration
 
 
 def test_dead_workers_trials_are_failed_and_live_ones_kept(tmp_path):
