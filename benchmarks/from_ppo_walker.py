@@ -27,15 +27,16 @@ import numpy as np
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import EvalCallback, StopTrainingOnRewardThreshold
-from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_hmfp import HMFP
-from sb3_hmfp.callbacks import write_json_atomically
+from sb3_hmfp.checkpoints import save_durably, write_json_atomically
 from sb3_hmfp.checks import UsageError, check_distinct, check_positive
 from sb3_hmfp.config import load_entry, normalize_kwargs, to_hmfp_kwargs
+from sb3_hmfp.pretrained import frozen_statistics
+from sb3_hmfp.walker import make_envs
 
 ENV_ID = "BipedalWalker-v3"
 
@@ -49,32 +50,14 @@ def ppo_entry() -> dict:
     return dict(yaml.safe_load(path.read_text())[ENV_ID])
 
 
-def make_env(n_envs: int, seed: int, stats: pathlib.Path | None, normalize: dict | None, training: bool = True):
-    """``n_envs`` walkers, with the VecNormalize statistics at ``stats`` (or new ones with ``normalize``)."""
-    env = make_vec_env(ENV_ID, n_envs=n_envs, seed=seed)
-    if stats is not None:
-        env = VecNormalize.load(str(stats), env)
-    elif normalize is not None:
-        env = VecNormalize(env, **normalize)
-    else:
-        return env
-    env.training = training
-    if not training:
-        env.norm_reward = False
-    return env
-
-
-def save_atomically(model, stats_path: pathlib.Path, model_path: pathlib.Path) -> None:
-    """Model and its VecNormalize statistics, each under a temporary name first, the model last."""
-    model.get_vec_normalize_env().save(str(stats_path.with_suffix(".tmp")))
-    stats_path.with_suffix(".tmp").replace(stats_path)
-    model.save(str(model_path.with_suffix(".tmp.zip")))
-    model_path.with_suffix(".tmp.zip").replace(model_path)
+def training_env(n_envs: int, seed: int, stats: pathlib.Path) -> VecNormalize:
+    """``n_envs`` walkers in the pretrained PPO's VecNormalize statistics, which go on updating."""
+    return VecNormalize.load(str(stats), make_envs(ENV_ID, n_envs, seed, None, training=True))
 
 
 def continue_training(model, arm: str, seed: int, args: argparse.Namespace, out: pathlib.Path, work: pathlib.Path) -> dict:
     """Train ``model`` until the threshold or ``args.continue_steps``; return the arm's result."""
-    eval_env = make_env(1, 10_000 + seed, None, {}, training=False)
+    eval_env = make_envs(ENV_ID, 1, 10_000 + seed, {}, training=False)  # statistics synced from training
     stop = StopTrainingOnRewardThreshold(reward_threshold=args.threshold, verbose=0)
     evaluator = EvalCallback(
         eval_env,
@@ -121,11 +104,13 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
 
     if not (out / "pretrain.json").exists():
         set_random_seed(seed)
-        model = PPO("MlpPolicy", make_env(entry["n_envs"], seed, None, ppo_normalize), seed=seed, **ppo_kwargs)
+        env = make_envs(ENV_ID, entry["n_envs"], seed, ppo_normalize, training=True)
+        model = PPO("MlpPolicy", env, seed=seed, **ppo_kwargs)
         started = time.time()
         model.learn(args.pretrain_steps)
-        save_atomically(model, stats, checkpoint)
-        eval_env = make_env(1, 20_000 + seed, stats, None, training=False)
+        save_durably(lambda path: model.get_vec_normalize_env().save(str(path)), stats)
+        save_durably(model.save, checkpoint)  # last: the phase is done when pretrain.json is written, after it
+        eval_env = frozen_statistics(stats, make_envs(ENV_ID, 1, 20_000 + seed, None, training=False))
         mean, std = evaluate_policy(model, eval_env, n_eval_episodes=100, deterministic=True)
         write_json_atomically(out / "pretrain.json", {
             "seed": seed,
@@ -144,7 +129,7 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
             continue
         set_random_seed(seed + 1)
         if arm == "ppo":
-            model = PPO.load(str(checkpoint), env=make_env(entry["n_envs"], seed + 1, stats, None))
+            model = PPO.load(str(checkpoint), env=training_env(entry["n_envs"], seed + 1, stats))
             model.set_random_seed(seed + 1)
         else:
             hmfp_entry = load_entry(ENV_ID)
@@ -152,7 +137,7 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
             # PPO's network (and so its ``log_std``); the entry's Q-critic beside it.
             kwargs["policy_kwargs"] = {"net_arch": {"pi": [64, 64], "vf": [64, 64],
                                                     "qf": kwargs["policy_kwargs"]["net_arch"]["qf"]}}
-            env = make_env(hmfp_entry["n_envs"], seed + 1, stats, None)
+            env = training_env(hmfp_entry["n_envs"], seed + 1, stats)
             model = HMFP.from_ppo(str(checkpoint), env=env, seed=seed + 1, **kwargs)
         result = continue_training(model, arm, seed, args, arm_out, work / arm)
         write_json_atomically(arm_out / "result.json", result)
