@@ -137,3 +137,13 @@ def test_online_networks_train_and_targets_evaluate_in_the_off_policy_update():
     model.n_off_policy_updates = 2
     model._train_off_policy()
     assert record == {"critic": {True}, "critic_target": {False}, "actor_target": {False}, "actor": {True}}
+
+
+def test_the_off_policy_optimisers_take_ppos_optimiser_settings():
+    env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
+    policy = HMFP("MlpPolicy", env, n_steps=64, batch_size=64).policy
+    optimisers = [policy.optimizer, policy.critic.optimizer, policy.actor_optimizer]
+    assert [o.defaults["eps"] for o in optimisers] == [1e-5] * 3  # SB3's ActorCriticPolicy default, documented
+    tuned = HMFP("MlpPolicy", env, n_steps=64, batch_size=64, policy_kwargs=dict(optimizer_kwargs=dict(eps=1e-8)))
+    policy = tuned.policy
+    assert [o.defaults["eps"] for o in (policy.optimizer, policy.critic.optimizer, policy.actor_optimizer)] == [1e-8] * 3

@@ -124,6 +124,11 @@ class HMFPPolicy(ActorCriticPolicy):
     ``MultiInputPolicy`` with images, a custom ``features_extractor_class``); ``share_features_extractor=True``
     shares one as PPO does, and the DPG step then moves the value head's features too.
 
+    The Q-critic's and the deterministic actor's Adam optimisers take the same ``optimizer_class`` and
+    ``optimizer_kwargs`` as PPO's, so by default Adam with ``eps=1e-5`` (SB3's ``ActorCriticPolicy`` default),
+    where SB3's TD3 uses Adam's own ``1e-8``: a documented choice, so that one ``optimizer_kwargs`` sets all three
+    optimisers; every benchmark result of this package was made with it.
+
     :param net_arch: as for ``ActorCriticPolicy``; a dict may also name ``qf`` (the critic's hidden
         layers, default ``[400, 300]``); a plain list sets ``pi``, ``vf`` and ``qf`` alike.
     :param n_critics: number of Q-networks (1: DDPG, 2: TD3's clipped double-Q)
