@@ -1,5 +1,7 @@
 """What each option of the off-policy update computes, and the SB3 plumbing around it (save/load variants, set_env, modes)."""
 
+import copy
+
 import numpy as np
 import pytest
 import torch as th
@@ -147,3 +149,72 @@ def test_the_off_policy_optimisers_take_ppos_optimiser_settings():
     tuned = HMFP("MlpPolicy", env, n_steps=64, batch_size=64, policy_kwargs=dict(optimizer_kwargs=dict(eps=1e-8)))
     policy = tuned.policy
     assert [o.defaults["eps"] for o in (policy.optimizer, policy.critic.optimizer, policy.actor_optimizer)] == [1e-8] * 3
+
+
+def test_trust_region_gradient_is_the_kl_to_the_reference_policy():
+    model = filled_model(off_policy_kl_coef=1.0)
+    policy = model.policy
+    observations = model.replay_buffer.sample(32).observations
+    reference = copy.deepcopy(policy._online_deterministic_actor()).requires_grad_(False)
+    with th.no_grad():
+        for parameter in policy.action_net.parameters():
+            parameter.add_(0.3)  # the actor has moved away from the reference
+        mean, reference_mean = policy._online_deterministic_actor()(observations), reference(observations)
+        expected = (((mean - reference_mean) ** 2) / (2 * th.exp(2 * policy.log_std))).sum(dim=1).mean()
+    _, _, kl = model._update_actor(observations, reference)
+    assert kl == pytest.approx(expected.item(), rel=1e-5) and kl > 0
+    assert model._update_actor(observations, None)[2] == 0.0
+
+
+def actor_drift(kl_coef: float) -> float:
+    """How far the actor's mean moves in one off-policy phase of 40 updates, from one and the same start."""
+    th.manual_seed(0)
+    model = filled_model(off_policy_kl_coef=kl_coef, actor_learning_rate=3e-3)
+    model.n_off_policy_updates = 40
+    observations = model.replay_buffer.sample(256).observations
+    with th.no_grad():
+        before = model.policy._online_deterministic_actor()(observations)
+    model._train_off_policy()
+    with th.no_grad():
+        return float((model.policy._online_deterministic_actor()(observations) - before).abs().mean())
+
+
+def test_trust_region_keeps_the_off_policy_phase_near_the_policy_it_began_from():
+    free, held = actor_drift(0.0), actor_drift(100.0)
+    assert held < 0.5 * free, (free, held)
+
+
+def test_trust_region_is_logged_and_refused_with_gsde():
+    model = filled_model(off_policy_kl_coef=0.5)
+    model.n_off_policy_updates = 2
+    model._train_off_policy()
+    assert model.logger.name_to_value["train/off_policy_kl"] >= 0
+    with pytest.raises(ValueError, match="off_policy_kl_coef needs a state-independent log_std"):
+        HMFP("MlpPolicy", "Pendulum-v1", use_sde=True, off_policy_kl_coef=0.1)
+    with pytest.raises(ValueError, match="off_policy_kl_coef must be a finite number >= 0"):
+        HMFP("MlpPolicy", "Pendulum-v1", off_policy_kl_coef=-1.0)
+
+
+def test_layer_norm_critic_normalises_each_hidden_layer_and_survives_save_load(tmp_path):
+    kwargs = dict(critic_layer_norm=True, net_arch=dict(pi=[16], vf=[16], qf=[32, 24]))
+    model = filled_model(n_critics=2, policy_kwargs=kwargs)
+    for critic in (model.policy.critic, model.policy.critic_target):
+        for q_net in critic.q_networks:
+            norms = [m.normalized_shape for m in q_net if isinstance(m, th.nn.LayerNorm)]
+            assert norms == [(32,), (24,)]  # after each hidden layer, none after the output
+    normalised = {
+        id(p) for q in model.policy.critic.q_networks for m in q if isinstance(m, th.nn.LayerNorm) for p in m.parameters()
+    }
+    assert normalised <= {id(p) for group in model.policy.critic.optimizer.param_groups for p in group["params"]}
+    model.n_off_policy_updates = 2
+    model._train_off_policy()
+    model.save(tmp_path / "model.zip")
+    loaded = HMFP.load(tmp_path / "model.zip")
+    assert loaded.policy.critic_layer_norm
+    observations = model.replay_buffer.sample(8).observations
+    actions = th.zeros((8, 1))
+    assert th.allclose(
+        loaded.policy.critic.q1_forward(observations, actions), model.policy.critic.q1_forward(observations, actions)
+    )
+    plain = filled_model(policy_kwargs=dict(net_arch=dict(pi=[16], vf=[16], qf=[32])))
+    assert not any(isinstance(m, th.nn.LayerNorm) for m in plain.policy.critic.modules())

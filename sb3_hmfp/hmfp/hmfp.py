@@ -1,5 +1,6 @@
 """HMFP: one actor trained by PPO's clipped surrogate and by DDPG's deterministic policy gradient."""
 
+import copy
 import io
 import json
 import pathlib
@@ -92,6 +93,12 @@ class HMFP(PPO):
     :param n_off_policy_updates: Number of off-policy (DDPG) updates after each PPO update; 0 is plain PPO
     :param off_policy_actor_weight: Weight of the off-policy actor loss -Q(s, mu_theta(s)); 0 trains the
         critic but leaves the actor to PPO
+    :param off_policy_kl_coef: Weight of a trust region on the off-policy actor step: the loss gains
+        ``off_policy_kl_coef * KL(pi_ref(.|s) || pi_theta(.|s))`` over the replay batch, where ``pi_ref`` is the policy
+        as the off-policy phase began (just after PPO's epochs) and both Gaussians have the current ``log_std``, so
+        the KL is ``sum((mu_theta(s) - mu_ref(s))^2 / (2 sigma^2))``. It keeps the DPG steps from carrying the actor
+        far from the policy that PPO's clipped update left; 0 (default): no trust region. Needs a state-independent
+        ``log_std`` (not gSDE)
     :param mu_bound: How mu_theta(s) is kept inside the action bounds for the Q-gradient: ``"clip"``
         (clamp; the gradient passes except where it would push an out-of-bounds mean further out),
         ``"tanh"`` (squash; an ablation only: Q is then asked about tanh(mu) while the env executes and the
@@ -153,6 +160,7 @@ class HMFP(PPO):
         tau: float = 0.005,
         n_off_policy_updates: int = 64,
         off_policy_actor_weight: float = 1.0,
+        off_policy_kl_coef: float = 0.0,
         mu_bound: str = "clip",
         n_critics: int = 1,
         policy_delay: int = 1,
@@ -216,6 +224,11 @@ class HMFP(PPO):
                 "HMFP does not support HerReplayBuffer: its goal relabelling changes rewards that PPO's half of the "
                 "update never sees; use ReplayBuffer, DictReplayBuffer or NStepReplayBuffer"
             )
+        if off_policy_kl_coef > 0 and use_sde:
+            raise ValueError(
+                "off_policy_kl_coef needs a state-independent log_std; with use_sde=True the Gaussian's std depends "
+                "on the state: set off_policy_kl_coef=0 or use_sde=False"
+            )
         if self.env is not None and n_off_policy_updates > 0:
             # SB3's buffers hold ``buffer_size // n_envs`` steps of each env: fewer transitions than buffer_size.
             capacity = (buffer_size // self.n_envs) * self.n_envs
@@ -234,6 +247,7 @@ class HMFP(PPO):
         self.tau = tau
         self.n_off_policy_updates = n_off_policy_updates
         self.off_policy_actor_weight = off_policy_actor_weight
+        self.off_policy_kl_coef = off_policy_kl_coef
         self.mu_bound = mu_bound
         self.n_critics = n_critics
         self.policy_delay = policy_delay
@@ -372,7 +386,11 @@ class HMFP(PPO):
         update_learning_rate(self.policy.critic.optimizer, critic_lr)
         update_learning_rate(self.policy.actor_optimizer, actor_lr)
 
-        critic_losses, actor_losses, actor_qs = [], [], []
+        # The trust region's reference: the actor as PPO's epochs left it, frozen for this phase.
+        reference = None
+        if self.off_policy_kl_coef > 0 and self.off_policy_actor_weight > 0:
+            reference = copy.deepcopy(self.policy._online_deterministic_actor()).requires_grad_(False)
+        critic_losses, actor_losses, actor_qs, kls = [], [], [], []
         for _ in range(self.n_off_policy_updates):
             self._n_off_policy_updates += 1
             # Step 8: a batch from the replay buffer (normalised now if VecNormalize is used).
@@ -380,9 +398,10 @@ class HMFP(PPO):
             critic_losses.append(self._update_critic(batch))
             if self._n_off_policy_updates % self.policy_delay == 0:
                 if self.off_policy_actor_weight > 0:  # weight 0: the critic learns, the actor is PPO's alone
-                    actor_loss, actor_q = self._update_actor(batch.observations)
+                    actor_loss, actor_q, kl = self._update_actor(batch.observations, reference)
                     actor_losses.append(actor_loss)
                     actor_qs.append(actor_q)
+                    kls.append(kl)
                 self._update_targets()
 
         # PPO's optimiser does not hold the critic, but PPO clips the gradient norm over every policy parameter:
@@ -397,6 +416,8 @@ class HMFP(PPO):
         if actor_losses:
             self.logger.record("train/off_policy_actor_loss", float(np.mean(actor_losses)))
             self.logger.record("train/actor_q", float(np.mean(actor_qs)))
+            if reference is not None:
+                self.logger.record("train/off_policy_kl", float(np.mean(kls)))
 
     def _update_targets(self) -> None:
         # Step 12: Polyak averaging of both targets; batch-norm running statistics are copied, as SB3's TD3 does.
@@ -431,7 +452,7 @@ class HMFP(PPO):
         self.policy.critic.optimizer.step()
         return critic_loss.item()
 
-    def _update_actor(self, observations: Any) -> tuple[float, float]:
+    def _update_actor(self, observations: Any, reference: th.nn.Module | None = None) -> tuple[float, float, float]:
         # Step 11: ascend Q_phi(s, mu_theta(s)) with the actor PPO trains (mu_theta is its Gaussian mean).
         # Q_phi is only differentiated through here, not trained: its weights get no gradient (which would be
         # thrown away), sparing the backward pass Q1's weight-gradient products. The critic has its own
@@ -439,8 +460,17 @@ class HMFP(PPO):
         critic_flags = [(parameter, parameter.requires_grad) for parameter in self.policy.critic.parameters()]
         self.policy.critic.requires_grad_(False)
         try:
-            actor_q = self.policy.critic.q1_forward(observations, self.policy.critic_action(observations, self.mu_bound))
+            action, mean = self.policy.critic_action_and_mean(observations, self.mu_bound)
+            actor_q = self.policy.critic.q1_forward(observations, action)
             actor_loss = -self.off_policy_actor_weight * actor_q.mean()
+            kl = th.zeros(())
+            if reference is not None:
+                # KL between Gaussians of one std: sum over actions of (mu - mu_ref)^2 / (2 sigma^2), batch mean.
+                with th.no_grad():
+                    reference_mean = reference(observations)
+                    variance = th.exp(2 * self.policy.log_std)
+                kl = (((mean - reference_mean) ** 2) / (2 * variance)).sum(dim=1).mean()
+                actor_loss = actor_loss + self.off_policy_kl_coef * kl
             self.policy.actor_optimizer.zero_grad()
             actor_loss.backward()
         finally:
@@ -449,7 +479,7 @@ class HMFP(PPO):
         if self.off_policy_max_grad_norm is not None:
             th.nn.utils.clip_grad_norm_(self.policy.deterministic_actor_parameters(), self.off_policy_max_grad_norm)
         self.policy.actor_optimizer.step()
-        return actor_loss.item(), actor_q.mean().item()
+        return actor_loss.item(), actor_q.mean().item(), kl.item()
 
     # ------------------------------------------------------------------ SB3 plumbing
 
@@ -630,7 +660,14 @@ def _check_hyperparameters(params: dict[str, Any]) -> None:
         value = params[name]
         if value is not None and not callable(value) and not 0 < value < np.inf:
             fail(name, "a finite number > 0 (or a schedule)")
-    for name in ["ent_coef", "vf_coef", "off_policy_actor_weight", "target_policy_noise", "target_noise_clip"]:
+    for name in [
+        "ent_coef",
+        "vf_coef",
+        "off_policy_actor_weight",
+        "off_policy_kl_coef",
+        "target_policy_noise",
+        "target_noise_clip",
+    ]:
         if not 0 <= params[name] < np.inf:
             fail(name, "a finite number >= 0")
     for name in ["max_grad_norm", "off_policy_max_grad_norm", "target_kl"]:

@@ -11,8 +11,14 @@ from stable_baselines3.common.policies import (
     ContinuousCritic,
     MultiInputActorCriticPolicy,
 )
-from stable_baselines3.common.preprocessing import preprocess_obs
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor, MlpExtractor, NatureCNN
+from stable_baselines3.common.preprocessing import get_action_dim, preprocess_obs
+from stable_baselines3.common.torch_layers import (
+    BaseFeaturesExtractor,
+    CombinedExtractor,
+    MlpExtractor,
+    NatureCNN,
+    create_mlp,
+)
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
@@ -133,6 +139,9 @@ class HMFPPolicy(ActorCriticPolicy):
         layers, default ``[400, 300]``); a plain list sets ``pi``, ``vf`` and ``qf`` alike.
     :param n_critics: number of Q-networks (1: DDPG, 2: TD3's clipped double-Q)
     :param critic_activation_fn: activation of the Q-networks (default ``nn.ReLU``, as SB3's TD3)
+    :param critic_layer_norm: a ``LayerNorm`` after each hidden layer of the Q-networks, before its activation
+        (as DroQ's and SimBa's critics; SB3's ``create_mlp(post_linear_modules=[nn.LayerNorm])``), which bounds
+        the critic's features and so its overestimation; False (default): SB3's plain TD3 critic
     """
 
     def __init__(
@@ -145,6 +154,7 @@ class HMFPPolicy(ActorCriticPolicy):
         *args: Any,
         n_critics: int = 1,
         critic_activation_fn: type[nn.Module] = nn.ReLU,
+        critic_layer_norm: bool = False,
         **kwargs: Any,
     ):
         if not isinstance(action_space, spaces.Box):
@@ -153,6 +163,7 @@ class HMFPPolicy(ActorCriticPolicy):
             raise ValueError(f"n_critics must be >= 1, got {n_critics}")
         self.n_critics = n_critics
         self.critic_activation_fn = critic_activation_fn
+        self.critic_layer_norm = critic_layer_norm
         kwargs.setdefault("share_features_extractor", False)
         if isinstance(net_arch, dict):
             self.qf_arch = list(net_arch.get("qf", DEFAULT_QF_ARCH))
@@ -183,7 +194,7 @@ class HMFPPolicy(ActorCriticPolicy):
     def make_critic(self) -> ContinuousCritic:
         """Build a Q-critic with its own features extractor (as TD3 does by default)."""
         features_extractor = self.make_features_extractor()
-        return ContinuousCritic(
+        critic = ContinuousCritic(
             self.observation_space,
             self.action_space,  # type: ignore[arg-type]
             net_arch=self.qf_arch,
@@ -193,7 +204,15 @@ class HMFPPolicy(ActorCriticPolicy):
             normalize_images=self.normalize_images,
             n_critics=self.n_critics,
             share_features_extractor=False,
-        ).to(self.device)
+        )
+        if self.critic_layer_norm:
+            # The same Q-networks, each hidden layer followed by a LayerNorm (under the same names, qf0, qf1...).
+            input_dim = features_extractor.features_dim + get_action_dim(self.action_space)
+            for index in range(self.n_critics):
+                layers = create_mlp(input_dim, 1, self.qf_arch, self.critic_activation_fn, post_linear_modules=[nn.LayerNorm])
+                critic.q_networks[index] = nn.Sequential(*layers)
+                critic.add_module(f"qf{index}", critic.q_networks[index])
+        return critic.to(self.device)
 
     def _online_deterministic_actor(self) -> DeterministicActor:
         # A view over the online modules (not registered, so no parameter is stored twice).
@@ -220,10 +239,14 @@ class HMFPPolicy(ActorCriticPolicy):
         mu_theta(s) of the online actor (the same network PPO trains), in the critic's action scale
         ([-1, 1] are the bounds), bounded by ``mu_bound``. Differentiable w.r.t. the actor.
         """
+        return self.critic_action_and_mean(obs, mu_bound)[0]
+
+    def critic_action_and_mean(self, obs: PyTorchObs, mu_bound: str = "clip") -> tuple[th.Tensor, th.Tensor]:
+        """``critic_action(obs)`` and the Gaussian's mean it comes from (in the actor's own units), from one pass."""
         mean = self._online_deterministic_actor()(obs)
         if self.squash_output:
-            return self._mean_to_critic_scale(mean)
-        return bound_action(self._mean_to_critic_scale(mean), mu_bound)
+            return self._mean_to_critic_scale(mean), mean
+        return bound_action(self._mean_to_critic_scale(mean), mu_bound), mean
 
     def target_critic_action(self, obs: PyTorchObs) -> th.Tensor:
         """mu_theta_targ(s') in the critic's action scale, clamped to the bounds (no gradient)."""
@@ -238,7 +261,13 @@ class HMFPPolicy(ActorCriticPolicy):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(dict(n_critics=self.n_critics, critic_activation_fn=self.critic_activation_fn))
+        data.update(
+            dict(
+                n_critics=self.n_critics,
+                critic_activation_fn=self.critic_activation_fn,
+                critic_layer_norm=self.critic_layer_norm,
+            )
+        )
         return data
 
 
