@@ -218,3 +218,14 @@ def test_layer_norm_critic_normalises_each_hidden_layer_and_survives_save_load(t
     )
     plain = filled_model(policy_kwargs=dict(net_arch=dict(pi=[16], vf=[16], qf=[32])))
     assert not any(isinstance(m, th.nn.LayerNorm) for m in plain.policy.critic.modules())
+
+
+@pytest.mark.parametrize("target_kl, factor", [(1e-12, 2.0), (1e6, 0.5)])
+def test_adaptive_trust_region_moves_its_coefficient_toward_the_target_kl(target_kl, factor):
+    model = filled_model(off_policy_kl_coef=1.0, off_policy_target_kl=target_kl)
+    model.n_off_policy_updates = 2
+    model._train_off_policy()
+    assert model.off_policy_kl_coef == factor  # above 1.5 x target: doubled; below target / 1.5: halved
+    assert model.logger.name_to_value["train/off_policy_kl_coef"] == factor
+    with pytest.raises(ValueError, match="give off_policy_kl_coef > 0 as its start value"):
+        HMFP("MlpPolicy", "Pendulum-v1", off_policy_target_kl=0.01)

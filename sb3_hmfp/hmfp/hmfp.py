@@ -99,6 +99,11 @@ class HMFP(PPO):
         the KL is ``sum((mu_theta(s) - mu_ref(s))^2 / (2 sigma^2))``. It keeps the DPG steps from carrying the actor
         far from the policy that PPO's clipped update left; 0 (default): no trust region. Needs a state-independent
         ``log_std`` (not gSDE)
+    :param off_policy_target_kl: With ``off_policy_kl_coef > 0``, adapt the coefficient after each off-policy phase
+        toward this mean KL, as PPO's adaptive KL penalty does: doubled when the phase's mean KL exceeded 1.5 times
+        the target, halved when it stayed under the target / 1.5 (``off_policy_kl_coef`` is then the start value;
+        PPO's own clipped epochs typically move the policy by an approximate KL of 0.01-0.02). None (default): a
+        fixed coefficient
     :param mu_bound: How mu_theta(s) is kept inside the action bounds for the Q-gradient: ``"clip"``
         (clamp; the gradient passes except where it would push an out-of-bounds mean further out),
         ``"tanh"`` (squash; an ablation only: Q is then asked about tanh(mu) while the env executes and the
@@ -161,6 +166,7 @@ class HMFP(PPO):
         n_off_policy_updates: int = 64,
         off_policy_actor_weight: float = 1.0,
         off_policy_kl_coef: float = 0.0,
+        off_policy_target_kl: float | None = None,
         mu_bound: str = "clip",
         n_critics: int = 1,
         policy_delay: int = 1,
@@ -229,6 +235,10 @@ class HMFP(PPO):
                 "off_policy_kl_coef needs a state-independent log_std; with use_sde=True the Gaussian's std depends "
                 "on the state: set off_policy_kl_coef=0 or use_sde=False"
             )
+        if off_policy_target_kl is not None and not off_policy_kl_coef > 0:
+            raise ValueError(
+                "off_policy_target_kl adapts the trust region's coefficient: give off_policy_kl_coef > 0 as its start value"
+            )
         if self.env is not None and n_off_policy_updates > 0:
             # SB3's buffers hold ``buffer_size // n_envs`` steps of each env: fewer transitions than buffer_size.
             capacity = (buffer_size // self.n_envs) * self.n_envs
@@ -248,6 +258,7 @@ class HMFP(PPO):
         self.n_off_policy_updates = n_off_policy_updates
         self.off_policy_actor_weight = off_policy_actor_weight
         self.off_policy_kl_coef = off_policy_kl_coef
+        self.off_policy_target_kl = off_policy_target_kl
         self.mu_bound = mu_bound
         self.n_critics = n_critics
         self.policy_delay = policy_delay
@@ -417,7 +428,14 @@ class HMFP(PPO):
             self.logger.record("train/off_policy_actor_loss", float(np.mean(actor_losses)))
             self.logger.record("train/actor_q", float(np.mean(actor_qs)))
             if reference is not None:
-                self.logger.record("train/off_policy_kl", float(np.mean(kls)))
+                kl = float(np.mean(kls))
+                self.logger.record("train/off_policy_kl", kl)
+                if self.off_policy_target_kl is not None:
+                    if kl > 1.5 * self.off_policy_target_kl:
+                        self.off_policy_kl_coef *= 2.0
+                    elif kl < self.off_policy_target_kl / 1.5:
+                        self.off_policy_kl_coef /= 2.0
+                self.logger.record("train/off_policy_kl_coef", self.off_policy_kl_coef)
 
     def _update_targets(self) -> None:
         # Step 12: Polyak averaging of both targets; batch-norm running statistics are copied, as SB3's TD3 does.
@@ -670,7 +688,7 @@ def _check_hyperparameters(params: dict[str, Any]) -> None:
     ]:
         if not 0 <= params[name] < np.inf:
             fail(name, "a finite number >= 0")
-    for name in ["max_grad_norm", "off_policy_max_grad_norm", "target_kl"]:
+    for name in ["max_grad_norm", "off_policy_max_grad_norm", "target_kl", "off_policy_target_kl"]:
         if params[name] is not None and not params[name] > 0:  # NaN fails too; inf means no limit
             fail(name, "> 0 or None")
     if params["mu_bound"] not in MU_BOUNDS:
