@@ -8,7 +8,8 @@ For each seed: PPO with rl-zoo's shipped BipedalWalker-v3 config (32 envs, VecNo
 ``--pretrain-steps``; from that checkpoint, (a) PPO goes on with the same config and (b) ``HMFP.from_ppo`` goes on
 with the shipped HMFP ``BipedalWalker-v3`` entry's hyperparameters (8 envs, its rollout length, epochs, gamma and
 off-policy settings; the actor and value head are PPO's, so PPO's network and its VecNormalize statistics are
-kept, and the Q-critic is the entry's ``qf``). Both evaluate 10 deterministic episodes every ``--eval-freq`` env
+kept, and the Q-critic is the entry's ``qf``), with ``from_ppo``'s critic warm-up, and (c) the same without the
+warm-up (``critic_warmup_updates=0``). Both evaluate 10 deterministic episodes every ``--eval-freq`` env
 steps and stop at the first evaluation >= ``--threshold`` or after ``--continue-steps``; the model they stop with is
 then evaluated over 100 episodes. One torch thread per process.
 
@@ -39,6 +40,8 @@ from sb3_hmfp.pretrained import frozen_statistics
 from sb3_hmfp.walker import make_envs
 
 ENV_ID = "BipedalWalker-v3"
+#: PPO going on; HMFP.from_ppo as it comes (its critic warms up first); HMFP.from_ppo without the warm-up.
+ARMS = ("ppo", "hmfp", "hmfp-no-warmup")
 
 
 def ppo_entry() -> dict:
@@ -121,7 +124,7 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
         print(f"seed {seed}: PPO pretrained {model.num_timesteps} steps, {mean:.1f} ± {std:.1f}", flush=True)
 
     results = []
-    for arm in ("ppo", "hmfp"):
+    for arm in ARMS:
         arm_out = out / arm
         arm_out.mkdir(exist_ok=True)
         if (arm_out / "result.json").exists():
@@ -138,6 +141,8 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
             kwargs["policy_kwargs"] = {"net_arch": {"pi": [64, 64], "vf": [64, 64],
                                                     "qf": kwargs["policy_kwargs"]["net_arch"]["qf"]}}
             env = training_env(hmfp_entry["n_envs"], seed + 1, stats)
+            if arm == "hmfp-no-warmup":
+                kwargs["critic_warmup_updates"] = 0  # the DPG step from the first off-policy update on
             model = HMFP.from_ppo(str(checkpoint), env=env, seed=seed + 1, **kwargs)
         result = continue_training(model, arm, seed, args, arm_out, work / arm)
         write_json_atomically(arm_out / "result.json", result)
@@ -150,7 +155,7 @@ def write_report(args: argparse.Namespace) -> None:
     rows = []
     for folder in sorted(args.output.glob("seed*")):
         pretrain = json.loads((folder / "pretrain.json").read_text()) if (folder / "pretrain.json").exists() else None
-        for arm in ("ppo", "hmfp"):
+        for arm in ARMS:
             path = folder / arm / "result.json"
             if pretrain and path.exists():
                 rows.append((pretrain, json.loads(path.read_text())))

@@ -198,3 +198,22 @@ def test_from_a_saved_ppo_with_its_statistics_file(tmp_path):
     without_env = HMFP.from_ppo(tmp_path / "ppo.zip", **SMALL)  # no env yet: set it before learning
     without_env.set_env(make_vec_env("Pendulum-v1", n_envs=2))
     without_env.learn(128)
+
+
+def test_from_ppo_warms_the_new_critic_up_before_it_steers_the_actor():
+    from stable_baselines3.common.env_util import make_vec_env
+
+    ppo = trained_ppo(make_vec_env("Pendulum-v1", n_envs=2, seed=0))
+    model = HMFP.from_ppo(ppo, n_off_policy_updates=4, learning_starts=64, off_policy_batch_size=32, n_epochs=1)
+    assert model.critic_warmup_updates == HMFP.FROM_PPO_WARMUP_PHASES * 4
+    assert HMFP.from_ppo(ppo, critic_warmup_updates=3).critic_warmup_updates == 3  # unless given
+
+    model.learn(512, reset_num_timesteps=False)  # fills the buffer; PPO's epochs and the critic train
+    actor = [p.detach().clone() for p in model.policy.deterministic_actor_parameters()]
+    critic = [p.detach().clone() for p in model.policy.critic.parameters()]
+    model._train_off_policy()  # a whole phase inside the warm-up: the critic moves, the actor does not
+    assert all(th.equal(a, b) for a, b in zip(actor, model.policy.deterministic_actor_parameters()))
+    assert not all(th.equal(a, b) for a, b in zip(critic, model.policy.critic.parameters()))
+    model._n_off_policy_updates = model.critic_warmup_updates  # warm-up over: the next phase moves the actor
+    model._train_off_policy()
+    assert not all(th.equal(a, b) for a, b in zip(actor, model.policy.deterministic_actor_parameters()))

@@ -1,6 +1,7 @@
 """HMFP: one actor trained by PPO's clipped surrogate and by DDPG's deterministic policy gradient."""
 
 import copy
+import inspect
 import io
 import json
 import pathlib
@@ -93,6 +94,10 @@ class HMFP(PPO):
     :param n_off_policy_updates: Number of off-policy (DDPG) updates after each PPO update; 0 is plain PPO
     :param off_policy_actor_weight: Weight of the off-policy actor loss -Q(s, mu_theta(s)); 0 trains the
         critic but leaves the actor to PPO
+    :param critic_warmup_updates: The off-policy actor step starts only after this many critic updates, so that a
+        critic still fitting its first targets does not steer the actor (the critic and its target train from
+        ``learning_starts`` on); 0 (default): from the first update. ``from_ppo`` sets it, because a trained PPO
+        actor would otherwise be moved by a newborn critic
     :param off_policy_kl_coef: Weight of a trust region on the off-policy actor step: the loss gains
         ``off_policy_kl_coef * KL(pi_ref(.|s) || pi_theta(.|s))`` over the replay batch, where ``pi_ref`` is the policy
         as the off-policy phase began (just after PPO's epochs) and both Gaussians have the current ``log_std``, so
@@ -165,6 +170,7 @@ class HMFP(PPO):
         tau: float = 0.005,
         n_off_policy_updates: int = 64,
         off_policy_actor_weight: float = 1.0,
+        critic_warmup_updates: int = 0,
         off_policy_kl_coef: float = 0.0,
         off_policy_target_kl: float | None = None,
         mu_bound: str = "clip",
@@ -257,6 +263,7 @@ class HMFP(PPO):
         self.tau = tau
         self.n_off_policy_updates = n_off_policy_updates
         self.off_policy_actor_weight = off_policy_actor_weight
+        self.critic_warmup_updates = critic_warmup_updates
         self.off_policy_kl_coef = off_policy_kl_coef
         self.off_policy_target_kl = off_policy_target_kl
         self.mu_bound = mu_bound
@@ -408,7 +415,8 @@ class HMFP(PPO):
             batch = self.replay_buffer.sample(self.off_policy_batch_size, env=self._vec_normalize_env)
             critic_losses.append(self._update_critic(batch))
             if self._n_off_policy_updates % self.policy_delay == 0:
-                if self.off_policy_actor_weight > 0:  # weight 0: the critic learns, the actor is PPO's alone
+                # Weight 0: the critic learns, the actor is PPO's alone; so too during the critic's warm-up.
+                if self.off_policy_actor_weight > 0 and self._n_off_policy_updates > self.critic_warmup_updates:
                     actor_loss, actor_q, kl = self._update_actor(batch.observations, reference)
                     actor_losses.append(actor_loss)
                     actor_qs.append(actor_q)
@@ -545,6 +553,9 @@ class HMFP(PPO):
         state_dicts = ["policy", "policy.optimizer", "policy.critic.optimizer", "policy.actor_optimizer"]
         return state_dicts, []
 
+    #: How many off-policy phases of critic-only updates ``from_ppo`` gives a new critic before it steers the actor.
+    FROM_PPO_WARMUP_PHASES = 25
+
     #: PPO's hyperparameters that ``from_ppo`` carries over (unless given again).
     PPO_HYPERPARAMETERS = (
         "learning_rate",
@@ -579,7 +590,9 @@ class HMFP(PPO):
         """
         Continue a trained PPO model as HMFP: its actor, value head, ``log_std``, PPO optimiser, hyperparameters,
         step count and VecNormalize statistics are carried over; the Q-critic, its targets and the replay buffer
-        are new (the off-policy updates start once the buffer holds ``learning_starts`` transitions).
+        are new (the off-policy updates start once the buffer holds ``learning_starts`` transitions). A newborn
+        critic would steer the trained actor wrongly, so the critic warms up first: unless given,
+        ``critic_warmup_updates`` is ``FROM_PPO_WARMUP_PHASES`` off-policy phases (``n_off_policy_updates`` each).
 
         :param ppo: a ``PPO`` model, or the path of one saved with ``save``
         :param env: the environment to go on with (None: the PPO model's own, VecNormalize included; a model
@@ -609,6 +622,10 @@ class HMFP(PPO):
         policy_kwargs.setdefault("share_features_extractor", ppo.policy.share_features_extractor)
         kwargs["policy_kwargs"] = policy_kwargs
         kwargs.update(hmfp_kwargs)
+        n_off_policy_updates = kwargs.get(
+            "n_off_policy_updates", inspect.signature(cls).parameters["n_off_policy_updates"].default
+        )
+        kwargs.setdefault("critic_warmup_updates", cls.FROM_PPO_WARMUP_PHASES * n_off_policy_updates)
         if env is not None:
             model = cls(type(ppo.policy), env, device=device, **kwargs)
         else:  # no env to go on with yet: HMFP for PPO's spaces, ``set_env`` before ``learn``
@@ -664,7 +681,7 @@ def _check_hyperparameters(params: dict[str, Any]) -> None:
     for name in positive_ints:
         if not isinstance(params[name], (int, np.integer)) or params[name] < 1:
             fail(name, "an integer >= 1")
-    for name in ["n_off_policy_updates", "learning_starts"]:
+    for name in ["n_off_policy_updates", "learning_starts", "critic_warmup_updates"]:
         if not isinstance(params[name], (int, np.integer)) or params[name] < 0:
             fail(name, "an integer >= 0")
     if params["normalize_advantage"] and params["batch_size"] < 2:
