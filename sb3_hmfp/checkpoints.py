@@ -8,10 +8,12 @@ tells a checkpoint it can trust from one that a kill (or a full disk) cut short.
   a checkpoint is complete only when that file is there.
 - Before that file is written, every file of the checkpoint is flushed to disk (``fsync``), so that the marker
   never outlives the data it vouches for, not even across a power cut.
-- On resume, a marked checkpoint is still read back (``check_readable``) before it is trusted: one whose files
-  cannot be read is skipped with a one-line warning naming it.
+- On resume, the newest complete checkpoint is taken (``newest_complete``): a marked checkpoint is still read
+  back (``check_readable``) before it is trusted, and each one skipped, unmarked or unreadable, gets a one-line
+  warning naming it.
 """
 
+import dataclasses
 import io
 import json
 import os
@@ -114,3 +116,44 @@ def save_durably(save, path: pathlib.Path) -> None:
     save(tmp)
     fsync_path(tmp)
     os.replace(tmp, path)
+
+
+@dataclasses.dataclass(frozen=True)
+class Checkpoint:
+    """
+    One checkpoint on disk, in whatever layout its writer uses.
+
+    :param name: how messages name it (its model zip, or its folder)
+    :param marker: the JSON file written last, which marks it complete
+    :param model: its model zip
+    :param pickles: its pickled files that must be there (replay buffer, VecNormalize statistics)
+    """
+
+    name: pathlib.Path
+    marker: pathlib.Path
+    model: pathlib.Path
+    pickles: tuple[pathlib.Path, ...] = ()
+
+
+def newest_complete(checkpoints: list[Checkpoint], verify: bool = True) -> tuple[Checkpoint, dict] | None:
+    """
+    The first checkpoint of ``checkpoints`` (newest first) that is complete, and what its marker holds: its
+    marker written, and, with ``verify``, its files read back. Every newer one is skipped with a one-line warning
+    naming it: without its marker it was cut short by a kill (or a full disk); with it, its files did not read.
+
+    :param verify: read the model and pickles back; without it, only the markers are looked for (to report on a
+        run rather than to resume it)
+    :return: the checkpoint and its marker's content, or None when none is complete
+    """
+    for checkpoint in checkpoints:
+        if not checkpoint.marker.exists():
+            if checkpoint.model.exists():
+                print(f"warning: skipping the incomplete checkpoint {checkpoint.name} (the run stopped while writing it)")
+            continue
+        try:
+            if verify:
+                check_readable(checkpoint.model, checkpoint.pickles)
+            return checkpoint, json.loads(checkpoint.marker.read_text())
+        except (ValueError, OSError) as error:  # json.JSONDecodeError is a ValueError
+            print(f"warning: skipping the checkpoint {checkpoint.name}: {error}", flush=True)
+    return None

@@ -23,8 +23,8 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize, sync_envs_normalization
 
 from sb3_hmfp import HMFP
-from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, complete_checkpoints
-from sb3_hmfp.checkpoints import check_readable, save_durably, write_json_atomically
+from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files
+from sb3_hmfp.checkpoints import Checkpoint, check_readable, newest_complete, save_durably, write_json_atomically
 from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, to_hmfp_kwargs
 
@@ -39,53 +39,42 @@ def make_envs(env_id: str, n_envs: int, seed: int, normalize: dict | None, train
     return env
 
 
-def readable_checkpoint(checkpoints: pathlib.Path, steps: int, normalize: bool) -> None:
-    """
-    :raises ValueError: naming what is wrong when the checkpoint at ``steps`` cannot be resumed from: its model zip
-        cut short or damaged, its replay buffer or statistics missing or unreadable
-    """
-    model, buffer, statistics, _ = checkpoint_files(checkpoints, "hmfp", steps)
-    check_readable(model, (buffer, statistics) if normalize else (buffer,))
-
-
 def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict] | None:
     """
     The newest *complete* checkpoint in ``checkpoints`` (its manifest written last, every file there and
     readable) and its manifest. A checkpoint a kill cut short, or whose files are damaged, is skipped with a
-    one-line warning naming it. Without any complete one, the newest checkpoint written before manifests existed
-    (no manifest, every file readable) is taken, with a warning: its training time so far is not known.
+    one-line warning naming it (``sb3_hmfp.checkpoints.newest_complete``). A folder with no manifest at all was
+    written before manifests existed: its newest checkpoint whose files read is taken, with a warning (its training
+    time so far is not known).
 
     :param normalize: whether the run normalises (its checkpoints then hold VecNormalize statistics)
     """
-    complete = complete_checkpoints(checkpoints)
-    unmarked = []
-    for path in sorted(checkpoints.glob("hmfp_*_steps.zip")):
+    found = []
+    for path in checkpoints.glob("hmfp_*_steps.zip"):
         steps = path.name.split("_")[1]
-        if steps.isdigit() and int(steps) not in complete:
-            unmarked.append(int(steps))
-    for steps in complete:
+        if steps.isdigit():
+            found.append(int(steps))
+    candidates = []
+    for steps in sorted(found, reverse=True):
+        model, buffer, statistics, manifest = checkpoint_files(checkpoints, "hmfp", steps)
+        candidates.append(Checkpoint(model, manifest, model, (buffer, statistics) if normalize else (buffer,)))
+    if any(checkpoint.marker.exists() for checkpoint in candidates):
+        newest = newest_complete(candidates)
+        if newest is None:
+            return None
+        checkpoint, manifest = newest
+        return int(checkpoint.name.name.split("_")[1]), manifest
+    for checkpoint in candidates:  # no manifest at all: a run from before manifests existed, if its files read
         try:
-            readable_checkpoint(checkpoints, steps, normalize)
-            manifest = checkpoint_files(checkpoints, "hmfp", steps)[3]
-            for other in unmarked:
-                if other > steps:
-                    print(
-                        f"warning: skipping the incomplete checkpoint {checkpoints / f'hmfp_{other}_steps.zip'} "
-                        "(the run stopped while writing it)"
-                    )
-            return steps, json.loads(manifest.read_text())
-        except (ValueError, OSError, json.JSONDecodeError) as error:
-            print(f"warning: skipping the checkpoint {checkpoints / f'hmfp_{steps}_steps.zip'}: {error}")
-    for steps in sorted(unmarked, reverse=True):
-        try:
-            readable_checkpoint(checkpoints, steps, normalize)
+            check_readable(checkpoint.model, checkpoint.pickles)
         except (ValueError, OSError) as error:
-            print(f"warning: skipping the incomplete checkpoint {checkpoints / f'hmfp_{steps}_steps.zip'}: {error}")
+            print(f"warning: skipping the incomplete checkpoint {checkpoint.name}: {error}")
             continue
         print(
-            f"warning: {checkpoints / f'hmfp_{steps}_steps.zip'} has no manifest (written before manifests existed, "
-            "or by a run stopped just before its manifest): resuming from it; the training time so far is not known"
+            f"warning: {checkpoint.name} has no manifest (written before manifests existed, or by a run stopped "
+            "just before its manifest): resuming from it; the training time so far is not known"
         )
+        steps = int(checkpoint.name.name.split("_")[1])
         return steps, {"timesteps": steps, "train_seconds": 0.0}
     return None
 

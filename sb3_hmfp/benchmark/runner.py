@@ -30,7 +30,7 @@ import time
 import numpy as np
 
 from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
-from sb3_hmfp.checkpoints import check_readable, fsync_path, write_json_atomically
+from sb3_hmfp.checkpoints import Checkpoint, fsync_path, newest_complete, write_json_atomically
 
 #: First-evaluation thresholds for time-to-threshold ("solved" levels; Pendulum's is a common target).
 THRESHOLDS = {
@@ -123,21 +123,15 @@ def latest_checkpoint(run_dir: pathlib.Path, verify: bool = True) -> pathlib.Pat
     :param verify: read the model, replay buffer and statistics back (to resume from them); without it, only
         ``state.json`` is looked for (to report on the run)
     """
+    candidates = []
     for name in ("checkpoint", "checkpoint.old"):
         folder = run_dir / name
-        if not (folder / "state.json").exists():
-            continue
-        if not verify:
-            return folder
-        pickles = [path for path in (folder / "replay_buffer.pkl", *folder.glob("*/vecnormalize.pkl")) if path.exists()]
-        try:
-            check_readable(folder / "model.zip", tuple(pickles))
-            json.loads((folder / "state.json").read_text())
-        except (ValueError, OSError) as error:
-            print(f"warning: skipping the checkpoint {folder}: {error}", flush=True)
-            continue
-        return folder
-    return None
+        pickles = [folder / "replay_buffer.pkl", *folder.glob("*/vecnormalize.pkl")]
+        candidates.append(
+            Checkpoint(folder, folder / "state.json", folder / "model.zip", tuple(p for p in pickles if p.exists()))
+        )
+    newest = newest_complete(candidates, verify=verify)
+    return None if newest is None else newest[0].name
 
 
 def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
