@@ -124,7 +124,7 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
         print(f"seed {seed}: PPO pretrained {model.num_timesteps} steps, {mean:.1f} ± {std:.1f}", flush=True)
 
     results = []
-    for arm in ARMS:
+    for arm in args.arms:
         arm_out = out / arm
         arm_out.mkdir(exist_ok=True)
         if (arm_out / "result.json").exists():
@@ -189,12 +189,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--threshold", type=float, default=300.0)
     parser.add_argument("--work-dir", type=pathlib.Path, required=True, help="models, outside the clone")
     parser.add_argument("--output", type=pathlib.Path, default=pathlib.Path("benchmarks/results/BipedalWalker-v3-from-ppo"))
+    parser.add_argument("--arms", nargs="+", choices=ARMS, default=list(ARMS), help="which continuations to run")
     parser.add_argument("--report-only", action="store_true", help="write report.md from the results so far")
     args = parser.parse_args(argv)
     try:
         for name in ("pretrain_steps", "continue_steps", "eval_freq"):
             check_positive(f"--{name.replace('_', '-')}", getattr(args, name))
         check_distinct("--seeds", args.seeds)
+        check_distinct("--arms", args.arms)
     except UsageError as error:
         parser.exit(2, f"{parser.prog}: error: {error}\n")
     args.output.mkdir(parents=True, exist_ok=True)
