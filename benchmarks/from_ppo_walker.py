@@ -20,6 +20,7 @@ ends, and a rerun skips finished phases: a kill loses at most the phase it inter
 
 import argparse
 import csv
+import datetime
 import json
 import pathlib
 import time
@@ -165,7 +166,12 @@ def write_report(args: argparse.Namespace) -> None:
         f"PPO (rl-zoo's config) pretrained {args.pretrain_steps:,} steps; each arm then trains until its first "
         f"10-episode evaluation >= {args.threshold:g} (every {args.eval_freq:,} steps) or {args.continue_steps:,} "
         f"more steps. Command: `python benchmarks/from_ppo_walker.py --seeds {' '.join(map(str, args.seeds))} "
-        f"--pretrain-steps {args.pretrain_steps} --continue-steps {args.continue_steps} --work-dir <models>`.",
+        f"--pretrain-steps {args.pretrain_steps} --continue-steps {args.continue_steps} --work-dir <models>` "
+        f"(report written {datetime.date.today()}). Arms: `ppo` goes on with rl-zoo's config; `hmfp` is "
+        "`HMFP.from_ppo` with the shipped walker entry's hyperparameters and from_ppo's critic warm-up; "
+        "`hmfp-no-warmup` the same with `critic_warmup_updates=0`. Steps count from the checkpoint. Minutes: "
+        "the arm's own training wall-clock (evaluations included), two processes side by side on the 2-core "
+        "machine: compare within this table only.",
         "",
         "| seed | PPO checkpoint (100 ep.) | arm | steps to threshold | minutes | 100-episode return at stop |",
         "|---|---|---|---|---|---|",
