@@ -23,20 +23,27 @@ import zipfile
 
 
 def fsync_path(path: pathlib.Path) -> None:
-    """Flush ``path`` to disk: a file, or every file under a folder and the folder itself (its entries)."""
+    """Flush ``path`` to disk: a file, or every file and folder under a folder and the folder itself (its entries)."""
     path = pathlib.Path(path)
     if path.is_dir():
-        for child in sorted(path.rglob("*")):
+        for child in sorted(path.rglob("*"), key=lambda p: (p.is_dir(), str(p))):  # files first, then folders
             if child.is_file():
                 fsync_path(child)
-        descriptor = os.open(path, os.O_RDONLY)
-        try:
-            os.fsync(descriptor)
-        finally:
-            os.close(descriptor)
+            elif child.is_dir():
+                _fsync_folder(child)
+        _fsync_folder(path)
         return
     with open(path, "rb") as file:
         os.fsync(file.fileno())
+
+
+def _fsync_folder(path: pathlib.Path) -> None:
+    """Flush a folder's entries (a rename into it, a file created in it) to disk."""
+    descriptor = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
 
 
 def write_json_atomically(path: pathlib.Path, data: dict) -> None:
@@ -48,6 +55,7 @@ def write_json_atomically(path: pathlib.Path, data: dict) -> None:
         file.flush()
         os.fsync(file.fileno())
     os.replace(tmp, path)
+    _fsync_folder(path.parent)  # the rename itself
 
 
 def check_model_zip(path: str | pathlib.Path | io.BufferedIOBase) -> None:
@@ -99,7 +107,9 @@ def check_readable(model: pathlib.Path, pickles: tuple[pathlib.Path, ...] = ()) 
         try:
             with open(path, "rb") as file:
                 pickle.load(file)
-        except Exception as error:
+        except MemoryError:
+            raise  # a readable file too large for this machine's memory now is not a damaged one
+        except Exception as error:  # a damaged pickle fails in many ways (UnpicklingError, EOFError, KeyError...)
             raise ValueError(f"{path} cannot be read ({type(error).__name__})") from None
 
 
@@ -109,13 +119,19 @@ def save_durably(save, path: pathlib.Path) -> None:
     rename it to ``path``: a kill leaves the previous file or the new one, never a file cut short.
 
     :param save: writes the file at the path it is given
-    :param path: the file's name; its suffix is kept on the temporary name (SB3 appends ``.zip`` otherwise)
+    :param path: the file's name, with its suffix (``.zip`` for a model: SB3 appends it to a name without one);
+        the suffix is kept on the temporary name
     """
     path = pathlib.Path(path)
     tmp = path.with_name(f"{path.stem}.tmp{path.suffix}")
-    save(tmp)
-    fsync_path(tmp)
+    try:
+        save(tmp)
+        fsync_path(tmp)
+    except BaseException:
+        tmp.unlink(missing_ok=True)  # a half-written file would otherwise look like one of the run's files
+        raise
     os.replace(tmp, path)
+    _fsync_folder(path.parent)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -148,7 +164,10 @@ def newest_complete(checkpoints: list[Checkpoint], verify: bool = True) -> tuple
     for checkpoint in checkpoints:
         if not checkpoint.marker.exists():
             if checkpoint.model.exists():
-                print(f"warning: skipping the incomplete checkpoint {checkpoint.name} (the run stopped while writing it)")
+                print(
+                    f"warning: skipping the incomplete checkpoint {checkpoint.name} (the run stopped while writing it)",
+                    flush=True,
+                )
             continue
         try:
             if verify:

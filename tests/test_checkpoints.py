@@ -29,9 +29,9 @@ def fsynced(monkeypatch):
         events.append("fsync " + os.readlink(f"/proc/self/fd/{descriptor}"))
         real_fsync(descriptor)
 
-    def replace(source, destination) -> None:
-        events.append(f"replace {os.path.abspath(destination)}")
-        real_replace(source, destination)
+    def replace(source, destination, *args, **kwargs) -> None:
+        events.append(f"replace {os.path.realpath(destination)}")
+        real_replace(source, destination, *args, **kwargs)
 
     monkeypatch.setattr(checkpoints.os, "fsync", fsync)
     monkeypatch.setattr(checkpoints.os, "replace", replace)
@@ -69,11 +69,14 @@ def test_benchmark_flushes_a_checkpoint_folder_before_swapping_it_in(tmp_path, f
     # In this process (the benchmark command runs each run in a process of its own, out of the fixture's reach).
     run(RunSpec("hmfp", "Pendulum-v1", 0, 1024, eval_freq=512, eval_episodes=1, final_eval_episodes=1), tmp_path / "bench")
     tmp = (tmp_path / "bench" / "hmfp_seed0" / "checkpoint.tmp").resolve()
-    swaps = [i for i, event in enumerate(fsynced) if event == f"fsync {tmp}"]  # the folder itself: its entries
-    assert len(swaps) == 3  # checkpoints at 512 and 1024 steps, and the last one after training
-    for before, swap in zip([-1, *swaps], swaps):
-        flushed = {pathlib.Path(event.split(" ", 1)[1]).name for event in fsynced[before + 1 : swap] if f"{tmp}/" in event}
-        assert flushed >= {"model.zip", "replay_buffer.pkl", "state.json"}
+    # Each save flushes the folder's files (the model first), then the folder itself, before it is swapped in.
+    saves = [i for i, event in enumerate(fsynced) if event == f"fsync {tmp}/model.zip"]
+    assert len(saves) == 3  # checkpoints at 512 and 1024 steps, and the last one after training
+    for start, end in zip(saves, [*saves[1:], len(fsynced)]):
+        window = fsynced[start:end]
+        folder = max(i for i, event in enumerate(window) if event == f"fsync {tmp}")
+        for name in ("replay_buffer.pkl", "state.json"):
+            assert window.index(f"fsync {tmp}/{name}") < folder, name
 
 
 def events_index(events: list[str], event: str) -> int:
@@ -88,7 +91,7 @@ def finished_benchmark(tmp_path_factory) -> pathlib.Path:
     return folder
 
 
-@pytest.mark.parametrize("damage", ["truncated model", "truncated replay buffer", "missing model"])
+@pytest.mark.parametrize("damage", ["truncated model", "truncated replay buffer", "missing model", "missing replay buffer"])
 def test_benchmark_resume_skips_a_damaged_checkpoint_with_one_line(finished_benchmark, tmp_path, damage, capsys):
     folder = tmp_path / "bench"
     shutil.copytree(finished_benchmark, folder)
@@ -96,16 +99,16 @@ def test_benchmark_resume_skips_a_damaged_checkpoint_with_one_line(finished_benc
     state = json.loads((run / "checkpoint" / "state.json").read_text())
     # A checkpoint that a full disk (or a failing one) damaged, beside the complete one before it.
     shutil.copytree(run / "checkpoint", run / "checkpoint.old")
-    name = {"truncated model": "model.zip", "truncated replay buffer": "replay_buffer.pkl", "missing model": "model.zip"}
-    path = run / "checkpoint" / name[damage]
-    if damage == "missing model":
+    name = {"model": "model.zip", "replay buffer": "replay_buffer.pkl"}[damage.split(" ", 1)[1]]
+    path = run / "checkpoint" / name
+    if damage.startswith("missing"):
         path.unlink()
     else:
         path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
     capsys.readouterr()
     assert latest_checkpoint(run) == run / "checkpoint.old"
     lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("warning:")]
-    assert len(lines) == 1 and str(run / "checkpoint") in lines[0] and name[damage] in lines[0]
+    assert len(lines) == 1 and str(run / "checkpoint") in lines[0] and name in lines[0]
     assert latest_checkpoint(run, verify=False) == run / "checkpoint"  # the report only reads state.json
 
     if damage != "truncated model":
@@ -114,6 +117,20 @@ def test_benchmark_resume_skips_a_damaged_checkpoint_with_one_line(finished_benc
     benchmark_main([*TINY_RUN, "--output", str(folder)])  # resumes from the good one and finishes
     result = json.loads((run / "result.json").read_text())
     assert result["timesteps"] == state["timesteps"] == 1024
+    # The good checkpoint was put in place, before a save could drop it with .old; the damaged one is kept aside.
+    checkpoints.check_readable(run / "checkpoint" / "model.zip")
+    assert not (run / "checkpoint.old").exists() and (run / "checkpoint.damaged" / "model.zip").exists()
+
+
+def test_benchmark_run_whose_checkpoints_all_fail_to_read_is_not_started_over(finished_benchmark, tmp_path):
+    from sb3_hmfp.benchmark.runner import trusted_checkpoint
+
+    run = tmp_path / "hmfp_seed0"
+    shutil.copytree(finished_benchmark / "hmfp_seed0", run)
+    (run / "checkpoint" / "model.zip").write_bytes(b"")
+    with pytest.raises(ValueError, match="none of its checkpoints reads back"):
+        trusted_checkpoint(run)
+    assert (run / "checkpoint" / "state.json").exists()  # nothing was overwritten
 
 
 def test_a_save_that_fails_midway_leaves_the_previous_file(tmp_path):
@@ -127,8 +144,9 @@ def test_a_save_that_fails_midway_leaves_the_previous_file(tmp_path):
     with pytest.raises(OSError, match="No space"):
         checkpoints.save_durably(failing_save, path)
     assert path.read_bytes() == b"the previous model"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.zip"]  # no half-written file left beside it
     checkpoints.save_durably(lambda tmp: tmp.write_bytes(b"new"), path)
-    assert path.read_bytes() == b"new" and sorted(p.name for p in tmp_path.iterdir()) == ["model.tmp.zip", "model.zip"][1:]
+    assert path.read_bytes() == b"new" and sorted(p.name for p in tmp_path.iterdir()) == ["model.zip"]
 
 
 def test_check_readable_names_the_file_that_is_wrong(tmp_path):

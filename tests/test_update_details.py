@@ -229,3 +229,13 @@ def test_adaptive_trust_region_moves_its_coefficient_toward_the_target_kl(target
     assert model.logger.name_to_value["train/off_policy_kl_coef"] == factor
     with pytest.raises(ValueError, match="give off_policy_kl_coef > 0 as its start value"):
         HMFP("MlpPolicy", "Pendulum-v1", off_policy_target_kl=0.01)
+
+
+def test_adaptive_trust_region_keeps_its_coefficient_within_bounds():
+    from sb3_hmfp.hmfp.hmfp import KL_COEF_BOUNDS
+
+    model = filled_model(off_policy_kl_coef=KL_COEF_BOUNDS[0], off_policy_target_kl=1e6)  # always far below target
+    model.n_off_policy_updates = 2
+    for _ in range(3):
+        model._train_off_policy()
+    assert model.off_policy_kl_coef == KL_COEF_BOUNDS[0]  # never halved to 0, where the trust region would stop

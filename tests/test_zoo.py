@@ -206,9 +206,17 @@ def test_sweep_killed_at_random_moments_always_goes_on(tmp_path):
     command = SWEEP + ["--storage", storage, "--study-name", "killed", "--seed", "5", "--max-total-trials", str(wanted)]
     rng = random.Random(1)
     complete_after_each_kill = []
-    for _ in range(5):
+    for kill in range(5):
         worker = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        time.sleep(rng.uniform(2.0, 7.0))  # at start-up, inside a trial, between trials, while the journal is written
+        if kill % 2 == 0:  # inside a trial: once one runs, a random moment later
+            deadline = time.time() + 120
+            while time.time() < deadline and worker.poll() is None:
+                if os.path.exists(storage) and trials_in(storage, "killed", TrialState.RUNNING):
+                    break
+                time.sleep(0.1)
+            time.sleep(rng.uniform(0.0, 1.0))
+        else:  # anywhere: at start-up, between trials, while the journal is written
+            time.sleep(rng.uniform(2.0, 7.0))
         worker.send_signal(signal.SIGKILL)
         _, err = worker.communicate()
         assert worker.returncode in (0, -signal.SIGKILL), err[-2000:]  # a restarted worker never fails

@@ -126,12 +126,44 @@ def latest_checkpoint(run_dir: pathlib.Path, verify: bool = True) -> pathlib.Pat
     candidates = []
     for name in ("checkpoint", "checkpoint.old"):
         folder = run_dir / name
-        pickles = [folder / "replay_buffer.pkl", *folder.glob("*/vecnormalize.pkl")]
-        candidates.append(
-            Checkpoint(folder, folder / "state.json", folder / "model.zip", tuple(p for p in pickles if p.exists()))
-        )
+        try:  # the files its save wrote (a checkpoint from before that was recorded: the ones there)
+            files = json.loads((folder / "state.json").read_text()).get("files")
+        except (OSError, ValueError):
+            files = None
+        if files is None:
+            pickles = [p for p in (folder / "replay_buffer.pkl", *folder.glob("*/vecnormalize.pkl")) if p.exists()]
+        else:
+            pickles = [folder / file for file in files if file.endswith(".pkl")]
+        candidates.append(Checkpoint(folder, folder / "state.json", folder / "model.zip", tuple(pickles)))
     newest = newest_complete(candidates, verify=verify)
     return None if newest is None else newest[0].name
+
+
+def trusted_checkpoint(run_dir: pathlib.Path) -> pathlib.Path | None:
+    """
+    The checkpoint to resume ``run_dir`` from, as ``run_dir / "checkpoint"``: where only ``checkpoint.old`` reads
+    back, it is put in place and the damaged one kept aside as ``checkpoint.damaged`` (so that the next save, which
+    drops ``.old``, cannot drop the good one).
+
+    :raises ValueError: when the run has checkpoints but none reads back (starting it again from 0 would overwrite
+        them)
+    """
+    checkpoint = latest_checkpoint(run_dir)
+    if checkpoint is None:
+        if any((run_dir / name / "state.json").exists() for name in ("checkpoint", "checkpoint.old")):
+            raise ValueError(
+                f"{run_dir}: none of its checkpoints reads back (see the warnings above); move the folder away "
+                "to run it again from the start"
+            )
+        return None
+    if checkpoint.name == "checkpoint.old":
+        damaged = run_dir / "checkpoint.damaged"
+        shutil.rmtree(damaged, ignore_errors=True)
+        if (run_dir / "checkpoint").exists():
+            (run_dir / "checkpoint").rename(damaged)
+        checkpoint.rename(run_dir / "checkpoint")
+        print(f"warning: resuming {run_dir} from its previous checkpoint; the damaged one is kept in {damaged}", flush=True)
+    return run_dir / "checkpoint"
 
 
 def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
@@ -266,7 +298,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
             return result
 
     restore_folders(run_dir)
-    checkpoint = latest_checkpoint(run_dir)
+    checkpoint = trusted_checkpoint(run_dir)
     state = (read_state(run_dir, checkpoint) if checkpoint else None) or {"train_seconds": 0.0, "curve": [], "episodes": []}
     # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the sessions that
     # ran it: what a user waits for. Time after the last checkpoint of a killed session is not counted. A run
@@ -325,7 +357,8 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
             (tmp / spec.env_id).mkdir()
             vec_normalize.save(str(tmp / spec.env_id / "vecnormalize.pkl"))
         state["wall_seconds"] = wall_seconds()
-        write_json_atomically(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps)))
+        files = sorted(str(path.relative_to(tmp)) for path in tmp.rglob("*") if path.is_file())
+        write_json_atomically(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps), files=files))
         replace_folder(tmp, run_dir / "checkpoint")
         write_curves(run_dir, state)
         sync_best(run_dir, state, int(model.num_timesteps))

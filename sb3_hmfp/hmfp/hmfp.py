@@ -52,6 +52,10 @@ class ReplayBufferFeeder(BaseCallback):
         return True
 
 
+#: The range the adaptive trust region keeps its coefficient in (so that it neither vanishes nor overflows).
+KL_COEF_BOUNDS = (1e-8, 1e8)
+
+
 class HMFP(PPO):
     """
     Hybrid Model-Free Policy (HMFP): PPO and DDPG training one actor.
@@ -106,9 +110,9 @@ class HMFP(PPO):
         ``log_std`` (not gSDE)
     :param off_policy_target_kl: With ``off_policy_kl_coef > 0``, adapt the coefficient after each off-policy phase
         toward this mean KL, as PPO's adaptive KL penalty does: doubled when the phase's mean KL exceeded 1.5 times
-        the target, halved when it stayed under the target / 1.5 (``off_policy_kl_coef`` is then the start value;
-        PPO's own clipped epochs typically move the policy by an approximate KL of 0.01-0.02). None (default): a
-        fixed coefficient
+        the target, halved when it stayed under the target / 1.5, within [1e-8, 1e8] (``off_policy_kl_coef`` is then
+        the start value; PPO's own clipped epochs typically move the policy by an approximate KL of 0.01-0.02).
+        None (default): a fixed coefficient
     :param mu_bound: How mu_theta(s) is kept inside the action bounds for the Q-gradient: ``"clip"``
         (clamp; the gradient passes except where it would push an out-of-bounds mean further out),
         ``"tanh"`` (squash; an ablation only: Q is then asked about tanh(mu) while the env executes and the
@@ -440,9 +444,9 @@ class HMFP(PPO):
                 self.logger.record("train/off_policy_kl", kl)
                 if self.off_policy_target_kl is not None:
                     if kl > 1.5 * self.off_policy_target_kl:
-                        self.off_policy_kl_coef *= 2.0
+                        self.off_policy_kl_coef = min(self.off_policy_kl_coef * 2.0, KL_COEF_BOUNDS[1])
                     elif kl < self.off_policy_target_kl / 1.5:
-                        self.off_policy_kl_coef /= 2.0
+                        self.off_policy_kl_coef = max(self.off_policy_kl_coef / 2.0, KL_COEF_BOUNDS[0])
                 self.logger.record("train/off_policy_kl_coef", self.off_policy_kl_coef)
 
     def _update_targets(self) -> None:
@@ -623,7 +627,7 @@ class HMFP(PPO):
         kwargs["policy_kwargs"] = policy_kwargs
         kwargs.update(hmfp_kwargs)
         n_off_policy_updates = kwargs.get(
-            "n_off_policy_updates", inspect.signature(cls).parameters["n_off_policy_updates"].default
+            "n_off_policy_updates", inspect.signature(HMFP.__init__).parameters["n_off_policy_updates"].default
         )
         kwargs.setdefault("critic_warmup_updates", cls.FROM_PPO_WARMUP_PHASES * n_off_policy_updates)
         if env is not None:
