@@ -103,7 +103,7 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
     entry = ppo_entry()
     ppo_kwargs = {k: v for k, v in entry.items() if k not in ("normalize", "n_envs", "n_timesteps", "policy")}
-    ppo_normalize = {} if entry.get("normalize") is True else normalize_kwargs(entry)
+    ppo_normalize = normalize_kwargs(entry)
     checkpoint, stats = work / "ppo_pretrained.zip", work / "ppo_pretrained_vecnormalize.pkl"
 
     if not (out / "pretrain.json").exists():

@@ -54,16 +54,14 @@ def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict]
         steps = path.name.split("_")[1]
         if steps.isdigit():
             found.append(int(steps))
-    candidates = []
+    steps_of = {}  # each candidate's step count
     for steps in sorted(found, reverse=True):
         model, buffer, statistics, manifest = checkpoint_files(checkpoints, "hmfp", steps)
-        candidates.append(Checkpoint(model, manifest, model, (buffer, statistics) if normalize else (buffer,)))
+        steps_of[Checkpoint(model, manifest, model, (buffer, statistics) if normalize else (buffer,))] = steps
+    candidates = list(steps_of)
     if any(checkpoint.marker.exists() for checkpoint in candidates):
         newest = newest_complete(candidates)
-        if newest is None:
-            return None
-        checkpoint, manifest = newest
-        return int(checkpoint.name.name.split("_")[1]), manifest
+        return None if newest is None else (steps_of[newest[0]], newest[1])
     for checkpoint in candidates:  # no manifest at all: a run from before manifests existed, if its files read
         try:
             check_readable(checkpoint.model, checkpoint.pickles)
@@ -74,7 +72,7 @@ def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict]
             f"warning: {checkpoint.name} has no manifest (written before manifests existed, or by a run stopped "
             "just before its manifest): resuming from it; the training time so far is not known"
         )
-        steps = int(checkpoint.name.name.split("_")[1])
+        steps = steps_of[checkpoint]
         return steps, {"timesteps": steps, "train_seconds": 0.0}
     return None
 

@@ -16,7 +16,7 @@ import time
 from importlib import metadata
 
 from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, is_finished, run
-from sb3_hmfp.callbacks import write_json_atomically
+from sb3_hmfp.checkpoints import write_json_atomically
 from sb3_hmfp.checks import UsageError, check_distinct, check_env, check_positive
 from sb3_hmfp.zoo.cli import check_algo, check_config_entry, config_path
 

@@ -1,7 +1,6 @@
 """HMFP: one actor trained by PPO's clipped surrogate and by DDPG's deterministic policy gradient."""
 
 import copy
-import inspect
 import io
 import json
 import pathlib
@@ -626,10 +625,6 @@ class HMFP(PPO):
         policy_kwargs.setdefault("share_features_extractor", ppo.policy.share_features_extractor)
         kwargs["policy_kwargs"] = policy_kwargs
         kwargs.update(hmfp_kwargs)
-        n_off_policy_updates = kwargs.get(
-            "n_off_policy_updates", inspect.signature(HMFP.__init__).parameters["n_off_policy_updates"].default
-        )
-        kwargs.setdefault("critic_warmup_updates", cls.FROM_PPO_WARMUP_PHASES * n_off_policy_updates)
         if env is not None:
             model = cls(type(ppo.policy), env, device=device, **kwargs)
         else:  # no env to go on with yet: HMFP for PPO's spaces, ``set_env`` before ``learn``
@@ -642,6 +637,8 @@ class HMFP(PPO):
                 "from_ppo: the PPO policy's weights do not fit HMFP's policy "
                 f"(missing: {[k for k in missing if not k.startswith(('critic', 'actor_target'))]}, unexpected: {unexpected})"
             )
+        if "critic_warmup_updates" not in hmfp_kwargs:
+            model.critic_warmup_updates = cls.FROM_PPO_WARMUP_PHASES * model.n_off_policy_updates
         model.policy.actor_target.load_state_dict(model.policy._online_deterministic_actor().state_dict())
         model.policy.optimizer.load_state_dict(ppo.policy.optimizer.state_dict())
         model.num_timesteps = ppo.num_timesteps
