@@ -1,6 +1,6 @@
 # BipedalWalker-v3: the shipped walker entry (sb3_hmfp/hyperparams/hmfp.yml) with a LayerNorm after each hidden
 # layer of the twin Q-networks (policy_kwargs critic_layer_norm=True), the only change. Screened at 500k steps on
-# seeds 0 and 1 by:
+# seeds 0-2 by:
 #   bash benchmarks/walker_stability_screen.sh critic-layer-norm 1 0 2
 # Result: benchmarks/results/BipedalWalker-v3-critic-layer-norm (see benchmarks/NOTES.md).
 BipedalWalker-v3:
