@@ -73,6 +73,8 @@ def test_tiny_benchmark_writes_results_table_and_figures(tiny_benchmark):
     meta = json.loads((tiny_benchmark / "meta.json").read_text())
     machine = meta["commands"][0]["machine"]
     assert machine["cores"] and machine["versions"]["stable-baselines3"] and "--n-jobs 2" in meta["commands"][0]["command"]
+    assert machine["speed"]["env_steps_per_second"] > 0 and machine["speed"]["updates_per_second"] > 0
+    assert "walker env steps/s" in report and "Machines of different speeds" not in report
     ppo = json.loads((tiny_benchmark / "ppo_seed0" / "result.json").read_text())
     hmfp = json.loads((tiny_benchmark / "hmfp_seed0" / "result.json").read_text())
     assert ppo["critic_loss_key"] == "train/value_loss" and hmfp["critic_loss_key"] == "train/critic_loss"
@@ -392,6 +394,41 @@ def test_bad_input(args, message, tmp_path, capsys):
 def test_folder_from_a_different_command_is_refused(tiny_benchmark):
     with pytest.raises(SystemExit, match="holds a benchmark made by a different command.*eval_freq"):
         benchmark_main([*TINY, "--eval-freq", "512", "--output", str(tiny_benchmark)])
+
+
+def test_machine_speed_counts_this_process_cpu_time_not_the_machines_load(monkeypatch):
+    """The speed is CPU time of the probe itself: a process that sleeps (as one does while other processes hold
+    the cores) is not slower for it, where wall-clock would halve the figure."""
+    from sb3_hmfp.benchmark import suite
+
+    clock = iter(range(100))
+    monkeypatch.setattr(suite.time, "process_time", lambda: float(next(clock)))  # 1 CPU second per reading
+    speed = suite.machine_speed(env_steps=10, updates=5)
+    assert speed == {"env_steps_per_second": 10.0, "updates_per_second": 5.0}
+
+
+def _meta_with_speeds(*speeds):
+    machine = {"cpu": "x", "cores": 2, "torch_threads_per_run": 1, "commit": "abc", "uncommitted_changes": False}
+    commands = []
+    for i, speed in enumerate(speeds):
+        entry_machine = dict(machine, versions={"torch": "2"})
+        if speed is not None:
+            entry_machine["speed"] = {"env_steps_per_second": speed, "updates_per_second": 100.0}
+        commands.append({"date": f"day {i}", "machine": entry_machine})
+    return {"commands": commands}
+
+
+def test_report_says_when_a_folders_runs_come_from_machines_of_different_speeds():
+    from sb3_hmfp.benchmark.report import SPEED_TOLERANCE, machine_lines
+
+    same = "\n".join(machine_lines(_meta_with_speeds(1000.0, 1240.0)))
+    assert SPEED_TOLERANCE == 1.25 and "Machines of different speeds" not in same and "1,240 walker env steps/s" in same
+    different = "\n".join(machine_lines(_meta_with_speeds(1000.0, 300.0)))
+    assert "Machines of different speeds" in different and "300 to 1,000 env steps/s" in different
+    # Commands from before the benchmark measured speed are named, since nothing says their machine was the same.
+    older = "\n".join(machine_lines(_meta_with_speeds(None, 1000.0)))
+    assert "not measured for the commands of day 0" in older and "Machines of different speeds" not in older
+    assert "not measured" not in "\n".join(machine_lines(_meta_with_speeds(None, None)))
 
 
 def test_report_on_a_folder_that_is_no_benchmark(tmp_path):

@@ -8,6 +8,10 @@ import numpy as np
 
 from sb3_hmfp.benchmark.runner import read_state
 
+#: How far apart (max / min) the machine speeds of a folder's commands may be before the report says that its
+#: wall-clock figures come from machines of different speeds.
+SPEED_TOLERANCE = 1.25
+
 ALGO_ORDER = ("hmfp", "ppo", "ddpg", "td3", "sac", "tqc", "crossq")
 
 
@@ -511,6 +515,48 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
     return written
 
 
+def machine_lines(meta: dict) -> list[str]:
+    """
+    The report's machine paragraph: the last command's machine, and, where the folder's commands ran on machines
+    whose measured speeds (``machine.speed``, see :func:`sb3_hmfp.benchmark.suite.machine_speed`) differ by more than
+    :data:`SPEED_TOLERANCE`, a warning that its minutes and env steps/s do not compare across those commands.
+    """
+    machine = meta["commands"][-1]["machine"]
+    speed = machine.get("speed")
+    lines = [
+        f"Machine (last command): {machine['cpu']}, {machine['cores']} cores, "
+        f"{machine['torch_threads_per_run']} torch thread per run"
+        + (
+            f", {speed['env_steps_per_second']:,.0f} walker env steps/s and {speed['updates_per_second']:,.0f} "
+            "MLP updates/s on one core"
+            if speed
+            else ""
+        )
+        + f"; commit {machine['commit'][:10]}{' (with uncommitted changes)' if machine['uncommitted_changes'] else ''}.  ",
+        "Versions: " + ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v) + ".",
+    ]
+    speeds = [(entry["date"], entry["machine"].get("speed")) for entry in meta["commands"]]
+    measured = [s for _, s in speeds if s]
+    unmeasured = [date for date, s in speeds if not s]
+    for key, what in (("env_steps_per_second", "env steps/s"), ("updates_per_second", "updates/s")):
+        values = [s[key] for s in measured]
+        if values and max(values) > SPEED_TOLERANCE * min(values):
+            lines += [
+                "",
+                f"**Machines of different speeds:** this folder's commands ran on machines measured at "
+                f"{min(values):,.0f} to {max(values):,.0f} {what}, more than {SPEED_TOLERANCE:g}× apart, so its "
+                "minutes and env steps/s compare only between runs made on one of them.",
+            ]
+            break
+    if measured and unmeasured:
+        lines += [
+            "",
+            f"Machine speed not measured for the commands of {', '.join(unmeasured)} (made before the benchmark "
+            "measured it): minutes and env steps/s compare across commands only if those ran on the same machine.",
+        ]
+    return lines
+
+
 def write_report(folder: str | pathlib.Path) -> str:
     """Rebuild ``report.md``, ``summary.json`` and the figures of a benchmark folder; return the markdown."""
     folder = pathlib.Path(folder)
@@ -521,8 +567,6 @@ def write_report(folder: str | pathlib.Path) -> str:
     table = markdown_table(summary)
     rows = run_rows(folder)
     images = figures(folder)
-    last = meta["commands"][-1]
-    machine = last["machine"]
     commands = [f"- {entry['date']}: `{entry['command']}`" for entry in meta["commands"]]
     text = "\n".join(
         [
@@ -532,10 +576,7 @@ def write_report(folder: str | pathlib.Path) -> str:
             "",
             *commands,
             "",
-            f"Machine (last command): {machine['cpu']}, {machine['cores']} cores, "
-            f"{machine['torch_threads_per_run']} torch thread per run; commit {machine['commit'][:10]}"
-            f"{' (with uncommitted changes)' if machine['uncommitted_changes'] else ''}.  ",
-            "Versions: " + ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v) + ".",
+            *machine_lines(meta),
             "",
             f"Protocol: deterministic evaluation on a separate env every {meta['protocol']['eval_freq']:,} env steps "
             f"({meta['protocol']['eval_episodes']} episodes), final evaluation over {meta['protocol']['final_eval_episodes']} "

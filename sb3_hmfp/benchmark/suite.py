@@ -35,8 +35,56 @@ PROTOCOL_KEYS = (
 PACKAGES = ("sb3-hmfp", "stable-baselines3", "rl-zoo3", "torch", "gymnasium", "numpy", "optuna", "rliable", "box2d")
 
 
+def machine_speed(env_steps: int = 1000, updates: int = 100) -> dict:
+    """
+    The CPU's speed on a fixed workload, as CPU time of this process (so other processes on the machine do not
+    count): random-action steps of BipedalWalker-v3 (Python and Box2D, the rollout's cost) and Adam updates of a
+    256-256 MLP on a 256-sample batch with one torch thread (the off-policy update's cost). Two machines with the
+    same CPU model name can differ severalfold in both; wall-clock figures compare only between commands whose
+    speeds agree.
+
+    :param env_steps: env steps timed
+    :param updates: gradient updates timed
+    :return: ``env_steps_per_second`` and ``updates_per_second``
+    """
+    import gymnasium as gym
+    import torch as th
+
+    threads = th.get_num_threads()
+    th.set_num_threads(1)
+    try:
+        env = gym.make("BipedalWalker-v3")
+        env.reset(seed=0)
+        env.action_space.seed(0)
+        start = time.process_time()
+        for _ in range(env_steps):
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            if terminated or truncated:
+                env.reset()
+        env_seconds = time.process_time() - start
+        env.close()
+        generator = th.Generator().manual_seed(0)
+        net = th.nn.Sequential(th.nn.Linear(28, 256), th.nn.ReLU(), th.nn.Linear(256, 256), th.nn.ReLU(), th.nn.Linear(256, 1))
+        optimizer = th.optim.Adam(net.parameters(), lr=1e-3)
+        inputs, targets = th.randn(256, 28, generator=generator), th.randn(256, 1, generator=generator)
+        start = time.process_time()
+        for _ in range(updates):
+            loss = ((net(inputs) - targets) ** 2).mean()
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+        update_seconds = time.process_time() - start
+    finally:
+        th.set_num_threads(threads)
+    return {
+        "env_steps_per_second": env_steps / max(env_seconds, 1e-9),
+        "updates_per_second": updates / max(update_seconds, 1e-9),
+    }
+
+
 def machine_info() -> dict:
-    """CPU model, cores, torch threads, library versions and the git commit."""
+    """CPU model, cores, torch threads, the CPU's measured speed (:func:`machine_speed`), library versions and the
+    git commit."""
     cpu = platform.processor()
     try:
         for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
@@ -65,6 +113,7 @@ def machine_info() -> dict:
         "cpu": cpu,
         "cores": os.cpu_count(),
         "torch_threads_per_run": 1,
+        "speed": machine_speed(),
         "python": platform.python_version(),
         "platform": platform.platform(),
         "versions": versions,
