@@ -12,7 +12,7 @@ from sb3_hmfp.zoo.sampler import convert_hmfp_params, sample_hmfp_params
 def test_every_sampled_config_is_valid(n_envs):
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=n_envs))
     env = make_vec_env("Pendulum-v1", n_envs=n_envs)
-    seen_updates = set()
+    seen_updates, seen_target_kls, seen_layer_norm = set(), set(), set()
     for _ in range(40):
         trial = study.ask()
         params = sample_hmfp_params(trial, n_actions=1, n_envs=n_envs, additional_args={})
@@ -20,8 +20,28 @@ def test_every_sampled_config_is_valid(n_envs):
         HMFP("MlpPolicy", env, **params)  # raises on any impossible hyperparameter
         assert convert_hmfp_params(trial.params) == params  # what rl-zoo's --trial-id rebuilds
         seen_updates.add(params["n_off_policy_updates"])
+        seen_target_kls.add(params.get("off_policy_target_kl"))
+        seen_layer_norm.add(params["policy_kwargs"].get("critic_layer_norm", False))
+        assert ("off_policy_kl_coef" in params) == (params.get("off_policy_target_kl") is not None)
         study.tell(trial, 0.0)
     assert 0 in seen_updates and len(seen_updates) > 2  # plain PPO is part of the space
+    assert seen_target_kls == {None, 0.01, 0.02, 0.05} and seen_layer_norm == {False, True}
+
+
+def test_trials_of_a_space_without_the_trust_region_convert_as_before():
+    """A study made before the space had the trust region and LayerNorm critics keeps its trials' meaning."""
+    old = {
+        "n_steps_pow": 8, "batch_size_pow": 6, "n_epochs": 5, "one_minus_gamma": 0.01, "one_minus_gae_lambda": 0.05,
+        "clip_range": 0.2, "ent_coef": 1e-8, "learning_rate": 3e-4, "actor_learning_rate": 1e-4,
+        "critic_learning_rate": 1e-3, "net_arch": "medium", "activation_fn": "tanh", "n_off_policy_updates": 256,
+        "off_policy_batch_size_pow": 8, "tau": 0.005, "learning_starts": 1000, "n_critics": 2, "policy_delay": 2,
+        "target_policy_noise": 0.2, "off_policy_actor_weight": 1.0,
+    }  # fmt: skip
+    params = convert_hmfp_params(old)
+    assert "off_policy_kl_coef" not in params and "critic_layer_norm" not in params["policy_kwargs"]
+    trust_region = convert_hmfp_params(dict(old, off_policy_target_kl=0.02, critic_layer_norm=True))
+    assert trust_region["off_policy_kl_coef"] == 10.0 and trust_region["off_policy_target_kl"] == 0.02
+    assert trust_region["policy_kwargs"]["critic_layer_norm"] is True
 
 
 def test_registration_puts_hmfp_in_rl_zoo_tables():

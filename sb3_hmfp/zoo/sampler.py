@@ -12,6 +12,8 @@ NET_ARCHS = {
     "large": dict(pi=[256, 256], vf=[256, 256], qf=[400, 300]),
 }
 ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+#: The trust region on the DPG step starts from this coefficient and adapts it toward the sampled target KL.
+TRUST_REGION_START_COEF = 10.0
 
 
 def convert_hmfp_params(sampled_params: dict[str, Any]) -> dict[str, Any]:
@@ -31,14 +33,22 @@ def convert_hmfp_params(sampled_params: dict[str, Any]) -> dict[str, Any]:
             "activation_fn": ACTIVATIONS[params.pop("activation_fn")],
         },
     }
+    # Spaces of older studies have neither: their trials convert as before (no trust region, plain critics).
+    target_kl = params.pop("off_policy_target_kl", 0.0)
+    if target_kl > 0:  # 0: no trust region on the DPG step
+        hyperparams["off_policy_kl_coef"] = TRUST_REGION_START_COEF
+        hyperparams["off_policy_target_kl"] = target_kl
+    if params.pop("critic_layer_norm", False):
+        hyperparams["policy_kwargs"]["critic_layer_norm"] = True
     hyperparams.update(params)
     return hyperparams
 
 
 def sample_hmfp_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
     """
-    Sample HMFP hyperparameters: the PPO part and the off-policy part. Every sampled config is valid:
-    the PPO minibatch never exceeds ``n_steps * n_envs`` (its range depends on the sampled ``n_steps``).
+    Sample HMFP hyperparameters: the PPO part, the off-policy part, the trust region on the DPG step (a target KL,
+    from a coefficient of :data:`TRUST_REGION_START_COEF`, or none) and LayerNorm critics. Every sampled config is
+    valid: the PPO minibatch never exceeds ``n_steps * n_envs`` (its range depends on the sampled ``n_steps``).
 
     :param trial: the Optuna trial
     :param n_actions: action dimension (unused: HMFP explores with its Gaussian policy)
@@ -70,6 +80,9 @@ def sample_hmfp_params(trial: optuna.Trial, n_actions: int, n_envs: int, additio
         "policy_delay": trial.suggest_categorical("policy_delay", [1, 2]),
         "target_policy_noise": trial.suggest_categorical("target_policy_noise", [0.0, 0.1, 0.2]),
         "off_policy_actor_weight": trial.suggest_float("off_policy_actor_weight", 0.05, 1.0, log=True),
+        # The trust region on the DPG step (0: none) and LayerNorm in the Q-networks.
+        "off_policy_target_kl": trial.suggest_categorical("off_policy_target_kl", [0.0, 0.01, 0.02, 0.05]),
+        "critic_layer_norm": trial.suggest_categorical("critic_layer_norm", [False, True]),
     }
     hyperparams = convert_hmfp_params(sampled)
     for name in ("gamma", "n_steps", "batch_size", "off_policy_batch_size"):
