@@ -649,8 +649,12 @@ def test_time_budget_ends_runs_before_their_step_budget_and_says_so(timed_benchm
         result = json.loads((timed_benchmark / f"{algo}_seed0" / "result.json").read_text())
         assert result["stopped_by"] == "time_budget", algo
         assert 0 < result["timesteps"] < 1_000_000
-        assert 6.0 <= result["train_seconds"] < 6.0 + 5.0, algo  # stopped at the first step past the budget
+        # Stopped at the first env step past the budget: the budget is checked at every step, so the overshoot is
+        # the update in progress when it ran out (PPO's 640 minibatch steps take seconds on a slow, loaded machine),
+        # and no evaluation comes after the budget but the last.
+        assert 6.0 <= result["train_seconds"] < 3 * 6.0, algo
         curve = read_csv(timed_benchmark / f"{algo}_seed0" / "curve.csv")
+        assert all(point["train_seconds"] < 6.0 for point in curve[:-1]), algo
         # Evaluated on the training clock (every 0.04 minutes, 2.4 s, between updates) although the step interval
         # (100k) is never reached, and once more where the budget ran out.
         assert len(curve) >= 2 and curve[0]["train_seconds"] < 6.0 and curve[-1]["timesteps"] == result["timesteps"]
