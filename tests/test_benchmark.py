@@ -656,8 +656,12 @@ def test_time_budget_ends_runs_before_their_step_budget_and_says_so(timed_benchm
         curve = read_csv(timed_benchmark / f"{algo}_seed0" / "curve.csv")
         assert all(point["train_seconds"] < 6.0 for point in curve[:-1]), algo
         # Evaluated on the training clock (every 0.04 minutes, 2.4 s, between updates) although the step interval
-        # (100k) is never reached, and once more where the budget ran out.
-        assert len(curve) >= 2 and curve[0]["train_seconds"] < 6.0 and curve[-1]["timesteps"] == result["timesteps"]
+        # (100k) is never reached, and once more where the budget ran out. HMFP's short updates and TD3's one-step
+        # ones leave steps between the marks; PPO's first update (rl-zoo's 640 minibatch steps) can span the 2.4 s
+        # mark and the budget at once on a slow machine, leaving only the last evaluation.
+        assert len(curve) >= (1 if algo == "ppo" else 2), algo
+        assert curve[0]["train_seconds"] < 6.0 or algo == "ppo"
+        assert curve[-1]["timesteps"] == result["timesteps"]
         assert curve[-1]["train_seconds"] >= 6.0
         assert all(a["train_seconds"] < b["train_seconds"] for a, b in zip(curve, curve[1:]))
 
