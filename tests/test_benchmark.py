@@ -650,9 +650,10 @@ def test_time_budget_ends_runs_before_their_step_budget_and_says_so(timed_benchm
         assert result["stopped_by"] == "time_budget", algo
         assert 0 < result["timesteps"] < 1_000_000
         # Stopped at the first env step past the budget: the budget is checked at every step, so the overshoot is
-        # the update in progress when it ran out (PPO's 640 minibatch steps take seconds on a slow, loaded machine),
-        # and no evaluation comes after the budget but the last.
-        assert 6.0 <= result["train_seconds"] < 3 * 6.0, algo
+        # the update in progress when it ran out: a fraction of a second for HMFP's short updates and TD3's one-step
+        # ones, while PPO's 640 minibatch steps take seconds on a slow, loaded machine. No evaluation comes after the
+        # budget but the last.
+        assert 6.0 <= result["train_seconds"] < 6.0 + (30.0 if algo == "ppo" else 5.0), algo
         curve = read_csv(timed_benchmark / f"{algo}_seed0" / "curve.csv")
         assert all(point["train_seconds"] < 6.0 for point in curve[:-1]), algo
         # Evaluated on the training clock (every 0.04 minutes, 2.4 s, between updates) although the step interval
