@@ -23,7 +23,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize, sync_envs_normalization
 
 from sb3_hmfp import HMFP
-from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files
+from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, complete_checkpoints
 from sb3_hmfp.checkpoints import Checkpoint, check_readable, newest_complete, save_durably, write_json_atomically
 from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, to_hmfp_kwargs
@@ -39,6 +39,16 @@ def make_envs(env_id: str, n_envs: int, seed: int, normalize: dict | None, train
     return env
 
 
+def saved_steps(checkpoints: pathlib.Path) -> list[int]:
+    """The step counts of the checkpoints whose model zip is in ``checkpoints``, complete or not."""
+    found = []
+    for path in checkpoints.glob("hmfp_*_steps.zip"):
+        steps = path.name.split("_")[1]
+        if steps.isdigit():
+            found.append(int(steps))
+    return found
+
+
 def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict] | None:
     """
     The newest *complete* checkpoint in ``checkpoints`` (its manifest written last, every file there and
@@ -49,11 +59,7 @@ def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict]
 
     :param normalize: whether the run normalises (its checkpoints then hold VecNormalize statistics)
     """
-    found = []
-    for path in checkpoints.glob("hmfp_*_steps.zip"):
-        steps = path.name.split("_")[1]
-        if steps.isdigit():
-            found.append(int(steps))
+    found = saved_steps(checkpoints)
     steps_of = {}  # each candidate's step count
     for steps in sorted(found, reverse=True):
         model, buffer, statistics, manifest = checkpoint_files(checkpoints, "hmfp", steps)
@@ -196,13 +202,15 @@ def train_walker(
         if (
             (output / "summary.json").exists()
             or held_run_files(output, models_only=True)
-            or list(checkpoints.glob("hmfp_*_steps.zip"))
+            or complete_checkpoints(checkpoints)
+            or len(saved_steps(checkpoints)) > 1
         ):
-            # A finished run, or checkpoints that cannot be read: starting afresh would mix a new run with the old
-            # one, or delete what might still be saved by hand.
+            # A finished run, or checkpoints once complete that no longer read: starting afresh would mix a new run
+            # with the old one, or delete what might still be saved by hand.
             raise UsageError(f"{output} holds a run but no complete checkpoint to resume from: --overwrite starts afresh")
-        # A run killed before its first complete checkpoint: nothing to resume, nothing worth keeping.
-        print(f"No complete checkpoint in {output / 'checkpoints'}: starting afresh")
+        # A run killed before its first checkpoint was complete (no manifest was ever written, and the files of at
+        # most one checkpoint, cut short, are there): nothing to resume, nothing worth keeping.
+        print(f"No complete checkpoint in {checkpoints}: starting afresh")
         prepare_output(output, resume=False, overwrite=True)
     if previous is not None:
         steps, manifest = previous

@@ -188,6 +188,20 @@ def test_resume_without_a_complete_checkpoint_does_not_start_over_the_old_run(tm
     assert (output / "hmfp_Pendulum-v1.zip").exists() and list((output / "checkpoints").iterdir())  # all kept
 
 
+def test_resume_of_a_run_killed_while_writing_its_first_checkpoint_starts_afresh(tmp_path, tiny_config, capsys):
+    output = tmp_path / "run"
+    train_walker(output, hyperparams=tiny_config, n_timesteps=128, keep_checkpoints=1, **COMMON)
+    for name in ["summary.json", "hmfp_Pendulum-v1.zip", "checkpoints/hmfp_128_steps.json"]:
+        (output / name).unlink()  # killed while writing the first checkpoint: its model cut short, no manifest
+    model = output / "checkpoints" / "hmfp_128_steps.zip"
+    model.write_bytes(model.read_bytes()[: model.stat().st_size // 2])
+    (output / "checkpoints" / "hmfp_replay_buffer_128_steps.pkl").unlink()
+    summary = train_walker(output, hyperparams=tiny_config, n_timesteps=256, resume=True, **COMMON)
+    assert "starting afresh" in capsys.readouterr().out
+    assert summary["timesteps"] == 256
+    assert json.loads((output / "checkpoints" / "hmfp_256_steps.json").read_text())["timesteps"] == 256
+
+
 def test_checkpoints_from_before_manifests_still_resume(tmp_path, tiny_config, capsys):
     output = tmp_path / "run"
     train_walker(output, hyperparams=tiny_config, n_timesteps=256, **COMMON)
