@@ -1,10 +1,11 @@
 # BipedalWalker-v3: walker_trust_region_512_updates.yml (the shipped walker entry, a trust region toward a target KL
 # of 0.02, 512 off-policy updates per 2048-step rollout) with replay batches of 128 instead of 256: as many critic
-# and actor steps, each on half the samples: an off-policy phase does the matrix work of 256 updates of 256 (the
-# update's main cost on a CPU), with the per-operation costs of 512. The question is whether the gait that 512 updates
-# bring ~200k steps sooner comes from the number of steps or from the samples seen. The only change. Run at 500k
-# steps by:
-#   bash benchmarks/walker_stability_screen.sh trust-region-512-updates-batch-128 0 1
+# and actor steps, each on half the samples. On the Intel Xeon an update of 128 costs ~0.75x one of 256 (the
+# optimiser's and target's passes over the parameters do not shrink with the batch), so a phase costs about what
+# 256 updates of 512 cost (walker_trust_region_batch_512.yml): at equal compute, the two ask whether the gait that
+# 512 updates of 256 bring ~200k steps sooner comes from the number of steps or from the samples seen. The only
+# change to walker_trust_region_512_updates.yml. Run at 500k steps by:
+#   bash benchmarks/walker_stability_screen.sh trust-region-512-updates-batch-128 0
 # Result: benchmarks/results/BipedalWalker-v3-trust-region-512-updates-batch-128 (see benchmarks/NOTES.md).
 BipedalWalker-v3:
   n_timesteps: !!float 1e6

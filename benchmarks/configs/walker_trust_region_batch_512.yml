@@ -1,0 +1,36 @@
+# BipedalWalker-v3: walker_trust_region.yml (the shipped walker entry, a trust region toward a target KL of 0.02,
+# 256 off-policy updates per 2048-step rollout) with replay batches of 512 instead of 256: the samples per rollout
+# of walker_trust_region_512_updates.yml in half as many steps. On the Intel Xeon an update of 512 costs ~1.5x
+# one of 256 (much of an update is the optimiser's and target's passes over the parameters, which do not grow
+# with the batch), so a phase costs about what 512 updates of 128 cost (walker_trust_region_512_updates_batch_128.yml):
+# at equal compute, the two ask whether the gait that 512 updates of 256 bring ~200k steps sooner comes from the
+# number of steps or from the samples seen. The only change to walker_trust_region.yml. Run at 500k steps by:
+#   bash benchmarks/walker_stability_screen.sh trust-region-batch-512 0
+# Result: benchmarks/results/BipedalWalker-v3-trust-region-batch-512 (see benchmarks/NOTES.md).
+BipedalWalker-v3:
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_envs: 8
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.18
+  ent_coef: 0.0
+  learning_rate: !!float 3e-4
+  actor_learning_rate: !!float 1e-4
+  critic_learning_rate: !!float 1e-3
+  buffer_size: 300000
+  learning_starts: 10000
+  off_policy_batch_size: 512
+  n_off_policy_updates: 256
+  n_critics: 2
+  policy_delay: 2
+  target_policy_noise: 0.2
+  target_noise_clip: 0.5
+  tau: 0.005
+  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
+  off_policy_kl_coef: 10.0
+  off_policy_target_kl: 0.02
