@@ -403,8 +403,28 @@ def test_machine_speed_counts_this_process_cpu_time_not_the_machines_load(monkey
 
     clock = iter(range(100))
     monkeypatch.setattr(suite.time, "process_time", lambda: float(next(clock)))  # 1 CPU second per reading
-    speed = suite.machine_speed(env_steps=10, updates=5)
+    speed = suite.machine_speed(env_steps=10, updates=5, repeats=1)
     assert speed == {"env_steps_per_second": 10.0, "updates_per_second": 5.0}
+
+
+def test_machine_speed_keeps_the_fastest_repeat_of_each_workload(monkeypatch):
+    """Runs beside the probe slow some of its repeats: the fastest one is the machine's speed."""
+    from sb3_hmfp.benchmark import suite
+
+    # CPU seconds of each timed piece in turn (env, updates) over three repeats; the clock advances by them.
+    pieces = iter([4.0, 2.0, 1.0, 8.0, 2.0, 1.0])
+    readings = []
+
+    def process_time():
+        if len(readings) % 2 == 1:  # the end of a piece
+            readings.append(readings[-1] + next(pieces))
+        else:
+            readings.append(float(len(readings)))
+        return readings[-1]
+
+    monkeypatch.setattr(suite.time, "process_time", process_time)
+    speed = suite.machine_speed(env_steps=10, updates=5, repeats=3)
+    assert speed == {"env_steps_per_second": 10.0, "updates_per_second": 5.0 / 1.0}
 
 
 def _meta_with_speeds(*speeds):
@@ -421,8 +441,8 @@ def _meta_with_speeds(*speeds):
 def test_report_says_when_a_folders_runs_come_from_machines_of_different_speeds():
     from sb3_hmfp.benchmark.report import SPEED_TOLERANCE, machine_lines
 
-    same = "\n".join(machine_lines(_meta_with_speeds(1000.0, 1240.0)))
-    assert SPEED_TOLERANCE == 1.25 and "Machines of different speeds" not in same and "1,240 walker env steps/s" in same
+    same = "\n".join(machine_lines(_meta_with_speeds(1000.0, 1450.0)))
+    assert SPEED_TOLERANCE == 1.5 and "Machines of different speeds" not in same and "1,450 walker env steps/s" in same
     different = "\n".join(machine_lines(_meta_with_speeds(1000.0, 300.0)))
     assert "Machines of different speeds" in different and "300 to 1,000 env steps/s" in different
     # Commands from before the benchmark measured speed are named, since nothing says their machine was the same.

@@ -9,8 +9,9 @@ import numpy as np
 from sb3_hmfp.benchmark.runner import read_state
 
 #: How far apart (max / min) the machine speeds of a folder's commands may be before the report says that its
-#: wall-clock figures come from machines of different speeds.
-SPEED_TOLERANCE = 1.25
+#: wall-clock figures come from machines of different speeds: above the probe's spread on one loaded machine
+#: (up to 1.3x for its updates), below the 2.8x between two machines of one CPU model name.
+SPEED_TOLERANCE = 1.5
 
 ALGO_ORDER = ("hmfp", "ppo", "ddpg", "td3", "sac", "tqc", "crossq")
 

@@ -35,16 +35,19 @@ PROTOCOL_KEYS = (
 PACKAGES = ("sb3-hmfp", "stable-baselines3", "rl-zoo3", "torch", "gymnasium", "numpy", "optuna", "rliable", "box2d")
 
 
-def machine_speed(env_steps: int = 1000, updates: int = 100) -> dict:
+def machine_speed(env_steps: int = 200, updates: int = 20, repeats: int = 5) -> dict:
     """
-    The CPU's speed on a fixed workload, as CPU time of this process (so other processes on the machine do not
-    count): random-action steps of BipedalWalker-v3 (Python and Box2D, the rollout's cost) and Adam updates of a
-    256-256 MLP on a 256-sample batch with one torch thread (the off-policy update's cost). Two machines with the
-    same CPU model name can differ severalfold in both; wall-clock figures compare only between commands whose
-    speeds agree.
+    The CPU's speed on a fixed workload, as CPU time of this process (so time the other processes hold the cores
+    does not count): random-action steps of BipedalWalker-v3 (Python and Box2D, the rollout's cost) and Adam
+    updates of a 256-256 MLP on a 256-sample batch with one torch thread (the off-policy update's cost). Each
+    workload is timed ``repeats`` times and its fastest repeat kept, as ``timeit`` does: runs beside it still slow
+    a repeat through the caches they share (on one loaded Xeon, single 1000-step probes ranged over 1.8x, the
+    fastest of 5 repeats of 200 steps over 1.1x; the updates' over 1.3x). Two machines with the same CPU model name can differ severalfold in both; wall-clock figures
+    compare only between commands whose speeds agree.
 
-    :param env_steps: env steps timed
-    :param updates: gradient updates timed
+    :param env_steps: env steps timed in each repeat
+    :param updates: gradient updates timed in each repeat
+    :param repeats: how many times each workload is timed
     :return: ``env_steps_per_second`` and ``updates_per_second``
     """
     import gymnasium as gym
@@ -52,33 +55,35 @@ def machine_speed(env_steps: int = 1000, updates: int = 100) -> dict:
 
     threads = th.get_num_threads()
     th.set_num_threads(1)
+    env_seconds, update_seconds = [], []
     try:
         env = gym.make("BipedalWalker-v3")
         env.reset(seed=0)
         env.action_space.seed(0)
-        start = time.process_time()
-        for _ in range(env_steps):
-            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
-            if terminated or truncated:
-                env.reset()
-        env_seconds = time.process_time() - start
-        env.close()
         generator = th.Generator().manual_seed(0)
         net = th.nn.Sequential(th.nn.Linear(28, 256), th.nn.ReLU(), th.nn.Linear(256, 256), th.nn.ReLU(), th.nn.Linear(256, 1))
         optimizer = th.optim.Adam(net.parameters(), lr=1e-3)
         inputs, targets = th.randn(256, 28, generator=generator), th.randn(256, 1, generator=generator)
-        start = time.process_time()
-        for _ in range(updates):
-            loss = ((net(inputs) - targets) ** 2).mean()
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-        update_seconds = time.process_time() - start
+        for _ in range(repeats):
+            start = time.process_time()
+            for _ in range(env_steps):
+                _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+                if terminated or truncated:
+                    env.reset()
+            env_seconds.append(time.process_time() - start)
+            start = time.process_time()
+            for _ in range(updates):
+                loss = ((net(inputs) - targets) ** 2).mean()
+                optimizer.zero_grad()
+                loss.backward()
+                optimizer.step()
+            update_seconds.append(time.process_time() - start)
+        env.close()
     finally:
         th.set_num_threads(threads)
     return {
-        "env_steps_per_second": env_steps / max(env_seconds, 1e-9),
-        "updates_per_second": updates / max(update_seconds, 1e-9),
+        "env_steps_per_second": env_steps / max(min(env_seconds), 1e-9),
+        "updates_per_second": updates / max(min(update_seconds), 1e-9),
     }
 
 
