@@ -143,11 +143,19 @@ def checkpoint_files(folder: pathlib.Path, prefix: str, steps: int) -> list[path
     ]
 
 
-def complete_checkpoints(folder: pathlib.Path, prefix: str = "hmfp") -> list[int]:
-    """The step counts of the checkpoints in ``folder`` whose manifest was written (so all their files were), newest first."""
+def checkpoint_steps(folder: pathlib.Path, prefix: str, suffix: str) -> list[int]:
+    """
+    The step counts of the checkpoints in ``folder`` that have a ``<prefix>_<steps>_steps.<suffix>`` file, newest
+    first: ``zip`` for those with a model (complete or not), ``json`` for those with a manifest.
+    """
     found = []
-    for path in folder.glob(f"{prefix}_*_steps.json"):
-        match = re.fullmatch(rf"{re.escape(prefix)}_(\d+)_steps\.json", path.name)
+    for path in folder.glob(f"{prefix}_*_steps.{suffix}"):
+        match = re.fullmatch(rf"{re.escape(prefix)}_(\d+)_steps\.{re.escape(suffix)}", path.name)
         if match:
             found.append(int(match.group(1)))
     return sorted(found, reverse=True)
+
+
+def complete_checkpoints(folder: pathlib.Path, prefix: str = "hmfp") -> list[int]:
+    """The step counts of the checkpoints in ``folder`` whose manifest was written (so all their files were), newest first."""
+    return checkpoint_steps(folder, prefix, "json")

@@ -23,7 +23,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize, sync_envs_normalization
 
 from sb3_hmfp import HMFP
-from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, complete_checkpoints
+from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, checkpoint_steps, complete_checkpoints
 from sb3_hmfp.checkpoints import Checkpoint, check_readable, newest_complete, save_durably, write_json_atomically
 from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, to_hmfp_kwargs
@@ -39,16 +39,6 @@ def make_envs(env_id: str, n_envs: int, seed: int, normalize: dict | None, train
     return env
 
 
-def saved_steps(checkpoints: pathlib.Path) -> list[int]:
-    """The step counts of the checkpoints whose model zip is in ``checkpoints``, complete or not."""
-    found = []
-    for path in checkpoints.glob("hmfp_*_steps.zip"):
-        steps = path.name.split("_")[1]
-        if steps.isdigit():
-            found.append(int(steps))
-    return found
-
-
 def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict] | None:
     """
     The newest *complete* checkpoint in ``checkpoints`` (its manifest written last, every file there and
@@ -59,9 +49,8 @@ def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict]
 
     :param normalize: whether the run normalises (its checkpoints then hold VecNormalize statistics)
     """
-    found = saved_steps(checkpoints)
     steps_of = {}  # each candidate's step count
-    for steps in sorted(found, reverse=True):
+    for steps in checkpoint_steps(checkpoints, "hmfp", "zip"):
         model, buffer, statistics, manifest = checkpoint_files(checkpoints, "hmfp", steps)
         steps_of[Checkpoint(model, manifest, model, (buffer, statistics) if normalize else (buffer,))] = steps
     candidates = list(steps_of)
@@ -203,7 +192,7 @@ def train_walker(
             (output / "summary.json").exists()
             or held_run_files(output, models_only=True)
             or complete_checkpoints(checkpoints)
-            or len(saved_steps(checkpoints)) > 1
+            or len(checkpoint_steps(checkpoints, "hmfp", "zip")) > 1
         ):
             # A finished run, or checkpoints once complete that no longer read: starting afresh would mix a new run
             # with the old one, or delete what might still be saved by hand.

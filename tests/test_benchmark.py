@@ -411,18 +411,10 @@ def test_machine_speed_keeps_the_fastest_repeat_of_each_workload(monkeypatch):
     """Runs beside the probe slow some of its repeats: the fastest one is the machine's speed."""
     from sb3_hmfp.benchmark import suite
 
-    # CPU seconds of each timed piece in turn (env, updates) over three repeats; the clock advances by them.
-    pieces = iter([4.0, 2.0, 1.0, 8.0, 2.0, 1.0])
-    readings = []
-
-    def process_time():
-        if len(readings) % 2 == 1:  # the end of a piece
-            readings.append(readings[-1] + next(pieces))
-        else:
-            readings.append(float(len(readings)))
-        return readings[-1]
-
-    monkeypatch.setattr(suite.time, "process_time", process_time)
+    # The clock at the start and end of each timed piece in turn (env steps, updates) over three repeats: the env
+    # steps take 4, 1 and 2 CPU seconds, the updates 2, 8 and 1.
+    clock = iter([0.0, 4.0, 0.0, 2.0, 0.0, 1.0, 0.0, 8.0, 0.0, 2.0, 0.0, 1.0])
+    monkeypatch.setattr(suite.time, "process_time", lambda: next(clock))
     speed = suite.machine_speed(env_steps=10, updates=5, repeats=3)
     assert speed == {"env_steps_per_second": 10.0, "updates_per_second": 5.0 / 1.0}
 
