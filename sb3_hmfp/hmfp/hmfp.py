@@ -4,6 +4,7 @@ import copy
 import io
 import json
 import pathlib
+from collections.abc import Iterable
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -451,8 +452,8 @@ class HMFP(PPO):
     def _update_targets(self) -> None:
         # Step 12: Polyak averaging of both targets; batch-norm running statistics are copied, as SB3's TD3 does.
         online_actor = self.policy._online_deterministic_actor()
-        polyak_update(self.policy.critic.parameters(), self.policy.critic_target.parameters(), self.tau)
-        polyak_update(online_actor.parameters(), self.policy.actor_target.parameters(), self.tau)
+        polyak_update_foreach(self.policy.critic.parameters(), self.policy.critic_target.parameters(), self.tau)
+        polyak_update_foreach(online_actor.parameters(), self.policy.actor_target.parameters(), self.tau)
         for online_stats, target_stats in self._batch_norm_stats:
             polyak_update(online_stats, target_stats, 1.0)
 
@@ -555,6 +556,28 @@ class HMFP(PPO):
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts = ["policy", "policy.optimizer", "policy.critic.optimizer", "policy.actor_optimizer"]
         return state_dicts, []
+
+    def set_parameters(
+        self,
+        load_path_or_dict: str | dict[str, th.Tensor],
+        exact_match: bool = True,
+        device: th.device | str = "auto",
+    ) -> None:
+        """
+        SB3's ``set_parameters``; then the off-policy optimisers keep the implementation (fused, foreach) this
+        model was built with, since a loaded optimiser state brings the saved one: which kernel does Adam's
+        arithmetic is not learnt state, and a model saved before the fused default trains on with it.
+
+        :param load_path_or_dict: as for SB3's ``set_parameters``
+        :param exact_match: as for SB3's ``set_parameters``
+        :param device: as for SB3's ``set_parameters``
+        """
+        super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
+        for optimizer in (self.policy.critic.optimizer, self.policy.actor_optimizer):
+            for group in optimizer.param_groups:
+                for implementation in ("fused", "foreach"):
+                    if implementation in optimizer.defaults:
+                        group[implementation] = optimizer.defaults[implementation]
 
     #: How many off-policy phases of critic-only updates ``from_ppo`` gives a new critic before it steers the actor.
     FROM_PPO_WARMUP_PHASES = 25
@@ -670,6 +693,25 @@ class HMFP(PPO):
                 f"{path} is not an HMFP model (its policy class is {saved_by}); load it with the algorithm that saved it"
             )
         return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)
+
+
+def polyak_update_foreach(params: Iterable[th.Tensor], target_params: Iterable[th.Tensor], tau: float) -> None:
+    """
+    SB3's ``polyak_update`` (``target <- (1 - tau) target + tau param``) as one ``torch._foreach_lerp_`` over all
+    tensors, as PyTorch's own ``swa_utils.get_ema_multi_avg_fn`` does, instead of two in-place operations per
+    tensor: the same average (up to float rounding), ~4x faster on CPU over the walker's critics, and made twice
+    per actor update.
+
+    :param params: the online parameters
+    :param target_params: the target parameters, in the same order, updated in place
+    :param tau: the soft update coefficient, in [0, 1]
+    """
+    params, target_params = list(params), list(target_params)
+    if len(params) != len(target_params):
+        raise ValueError(f"polyak_update_foreach: {len(params)} parameters but {len(target_params)} targets")
+    if params:
+        with th.no_grad():
+            th._foreach_lerp_(target_params, params, tau)
 
 
 def _check_hyperparameters(params: dict[str, Any]) -> None:
