@@ -8,5 +8,8 @@
 set -euo pipefail
 common=(--env BipedalWalker-v3 --n-timesteps 5000000 --time-budget 60 --eval-minutes 5 --eval-freq 50000 --n-jobs 2
     --refresh 300 --output benchmarks/results/BipedalWalker-v3-equal-compute)
-python -m sb3_hmfp.benchmark "${common[@]}" --algos hmfp ppo tqc sac ddpg --seeds 0 1 2
+# The peers first: their runs do not depend on HMFP's entry. The last command, the table's own, then finds them
+# finished and runs HMFP's (rerun after a change of HMFP's shipped entry by deleting the folder's hmfp_seed*).
+python -m sb3_hmfp.benchmark "${common[@]}" --algos ppo tqc sac ddpg --seeds 0 1 2
 python -m sb3_hmfp.benchmark "${common[@]}" --algos td3 crossq --seeds 0
+python -m sb3_hmfp.benchmark "${common[@]}" --algos hmfp ppo tqc sac ddpg --seeds 0 1 2
