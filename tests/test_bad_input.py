@@ -41,6 +41,8 @@ BAD = [
     ("tau", 1.5),
     ("tau", -0.1),
     ("gamma", 1.01),
+    ("off_policy_gamma", 1.5),
+    ("off_policy_gamma", -0.02),
     ("gae_lambda", -0.5),
     ("clip_range", 0.0),
     ("clip_range", -0.2),

@@ -25,6 +25,20 @@ def test_twin_critic_target_is_the_minimum_of_the_two_target_qs(monkeypatch):
     assert model._update_critic(batch) == pytest.approx(expected.item(), rel=1e-6)
 
 
+@pytest.mark.parametrize("off_policy_gamma", [None, 0.5])
+def test_the_q_target_discounts_by_off_policy_gamma_or_else_gamma(monkeypatch, off_policy_gamma):
+    model = filled_model(gamma=0.9, off_policy_gamma=off_policy_gamma)
+    batch = model.replay_buffer.sample(32)
+    next_q = th.full((32, 1), 4.0)
+    monkeypatch.setattr(model.policy.critic_target, "forward", lambda obs, actions: (next_q,))
+    discount = 0.9 if off_policy_gamma is None else 0.5
+    target = batch.rewards + (1 - batch.dones) * discount * next_q
+    with th.no_grad():
+        expected = th.nn.functional.mse_loss(model.policy.critic(batch.observations, batch.actions)[0], target)
+    assert model._update_critic(batch) == pytest.approx(expected.item(), rel=1e-6)
+    assert model.q_gamma == discount
+
+
 def test_target_policy_noise_is_clipped_and_the_action_kept_in_bounds(monkeypatch):
     model = filled_model(target_policy_noise=100.0, target_noise_clip=0.1)
     batch = model.replay_buffer.sample(64)

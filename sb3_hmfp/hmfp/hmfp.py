@@ -75,7 +75,7 @@ class HMFP(PPO):
     :param n_steps: Number of steps to run for each environment per rollout (per update)
     :param batch_size: PPO minibatch size
     :param n_epochs: Number of PPO epochs per rollout
-    :param gamma: Discount factor (PPO's GAE and the Q target)
+    :param gamma: Discount factor (PPO's GAE and, unless ``off_policy_gamma`` is given, the Q target)
     :param gae_lambda: GAE bias/variance trade-off
     :param clip_range: PPO clipping parameter epsilon, a float or a schedule
     :param clip_range_vf: Clipping of the value function (None: no clipping), a float or a schedule
@@ -95,6 +95,11 @@ class HMFP(PPO):
     :param learning_starts: Off-policy updates start once the replay buffer holds this many transitions
     :param off_policy_batch_size: Minibatch size of each off-policy update
     :param tau: Polyak coefficient of the target networks (targ <- (1 - tau) targ + tau online)
+    :param off_policy_gamma: Discount factor of the Q target, r + off_policy_gamma (1 - d) Q_targ(s', mu_targ(s')),
+        where rl-zoo's tuned off-policy walker entries (SAC, TQC, TD3) discount by 0.98 while its PPO entry
+        discounts by 0.999: a shorter horizon bootstraps less error into the critic that steers the actor. None
+        (default): ``gamma``, one discount for both halves, as in the paper. An n-step replay buffer discounts
+        by it too
     :param n_off_policy_updates: Number of off-policy (DDPG) updates after each PPO update; 0 is plain PPO
     :param off_policy_actor_weight: Weight of the off-policy actor loss -Q(s, mu_theta(s)); 0 trains the
         critic but leaves the actor to PPO
@@ -172,6 +177,7 @@ class HMFP(PPO):
         learning_starts: int = 1000,
         off_policy_batch_size: int = 64,
         tau: float = 0.005,
+        off_policy_gamma: float | None = None,
         n_off_policy_updates: int = 64,
         off_policy_actor_weight: float = 1.0,
         critic_warmup_updates: int = 0,
@@ -265,6 +271,7 @@ class HMFP(PPO):
         self.learning_starts = learning_starts
         self.off_policy_batch_size = off_policy_batch_size
         self.tau = tau
+        self.off_policy_gamma = off_policy_gamma
         self.n_off_policy_updates = n_off_policy_updates
         self.off_policy_actor_weight = off_policy_actor_weight
         self.critic_warmup_updates = critic_warmup_updates
@@ -294,7 +301,7 @@ class HMFP(PPO):
             self.replay_buffer_class = DictReplayBuffer if isinstance(self.observation_space, spaces.Dict) else ReplayBuffer
         replay_buffer_kwargs = {"handle_timeout_termination": True, **self.replay_buffer_kwargs}
         if issubclass(self.replay_buffer_class, NStepReplayBuffer):
-            replay_buffer_kwargs.setdefault("gamma", self.gamma)  # its discounts enter the Q target
+            replay_buffer_kwargs.setdefault("gamma", self.q_gamma)  # its discounts enter the Q target
         self.replay_buffer = self.replay_buffer_class(
             self.buffer_size,
             self.observation_space,  # type: ignore[arg-type]
@@ -449,6 +456,11 @@ class HMFP(PPO):
                         self.off_policy_kl_coef = max(self.off_policy_kl_coef / 2.0, KL_COEF_BOUNDS[0])
                 self.logger.record("train/off_policy_kl_coef", self.off_policy_kl_coef)
 
+    @property
+    def q_gamma(self) -> float:
+        """The discount of the Q target: ``off_policy_gamma``, or ``gamma`` when that is None."""
+        return self.gamma if self.off_policy_gamma is None else self.off_policy_gamma
+
     def _update_targets(self) -> None:
         # Step 12: Polyak averaging of both targets; batch-norm running statistics are copied, as SB3's TD3 does.
         online_actor = self.policy._online_deterministic_actor()
@@ -470,7 +482,7 @@ class HMFP(PPO):
             next_q, _ = th.min(next_q, dim=1, keepdim=True)
             # An n-step buffer (SB3's NStepReplayBuffer) gives each sample's discount gamma^k, as TD3 reads it.
             discounts = getattr(batch, "discounts", None)
-            target_q = batch.rewards + (1 - batch.dones) * (self.gamma if discounts is None else discounts) * next_q
+            target_q = batch.rewards + (1 - batch.dones) * (self.q_gamma if discounts is None else discounts) * next_q
         # Step 10: minimise (Q_phi(s, a) - y)^2 for every Q-network.
         current_q = self.policy.critic(batch.observations, batch.actions)
         critic_loss = sum(F.mse_loss(q, target_q) for q in current_q)
@@ -751,5 +763,7 @@ def _check_hyperparameters(params: dict[str, Any]) -> None:
     for name in ["max_grad_norm", "off_policy_max_grad_norm", "target_kl", "off_policy_target_kl"]:
         if params[name] is not None and not params[name] > 0:  # NaN fails too; inf means no limit
             fail(name, "> 0 or None")
+    if params["off_policy_gamma"] is not None and not 0.0 <= params["off_policy_gamma"] <= 1.0:
+        fail("off_policy_gamma", "in [0, 1] or None")
     if params["mu_bound"] not in MU_BOUNDS:
         fail("mu_bound", f"one of {MU_BOUNDS}")
