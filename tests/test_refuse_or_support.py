@@ -70,6 +70,20 @@ def test_n_step_buffer_gives_the_q_target_its_discounts():
     assert model._update_critic(batch) == pytest.approx(expected, rel=1e-6)
 
 
+def test_n_step_replay_discounts_by_off_policy_gamma_when_given():
+    model = HMFP(
+        "MlpPolicy",
+        "Pendulum-v1",
+        replay_buffer_class=NStepReplayBuffer,
+        replay_buffer_kwargs=dict(n_steps=3),
+        gamma=0.9,
+        off_policy_gamma=0.5,
+        seed=0,
+        **dict(SMALL, n_off_policy_updates=0),
+    )
+    assert model.replay_buffer.gamma == 0.5  # the Q target's discount, not PPO's
+
+
 def test_replay_buffer_of_another_env_or_n_envs_is_refused_at_load(tmp_path):
     pendulum = HMFP("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=2), **SMALL)
     pendulum.learn(128)

@@ -167,46 +167,6 @@ def test_the_off_policy_optimisers_take_ppos_optimiser_settings():
     assert [o.defaults["eps"] for o in (policy.optimizer, policy.critic.optimizer, policy.actor_optimizer)] == [1e-8] * 3
 
 
-def test_the_off_policy_optimisers_use_the_fused_adam_kernel_unless_told_otherwise():
-    env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
-    policy = HMFP("MlpPolicy", env, n_steps=64, batch_size=64).policy
-    assert [o.defaults["fused"] for o in (policy.critic.optimizer, policy.actor_optimizer)] == [True, True]
-    assert not policy.optimizer.defaults["fused"]  # PPO's optimiser is SB3's, as SB3 builds it
-    for choice in (dict(fused=False), dict(foreach=True)):
-        policy = HMFP("MlpPolicy", env, n_steps=64, batch_size=64, policy_kwargs=dict(optimizer_kwargs=choice)).policy
-        assert [not o.defaults["fused"] for o in (policy.critic.optimizer, policy.actor_optimizer)] == [True, True]
-    sgd = HMFP("MlpPolicy", env, n_steps=64, batch_size=64, policy_kwargs=dict(optimizer_class=th.optim.SGD)).policy
-    assert "fused" not in sgd.off_policy_optimizer_kwargs()
-
-
-def test_fused_and_looped_adam_make_the_same_off_policy_updates():
-    fused, looped = filled_model(), filled_model(policy_kwargs=dict(optimizer_kwargs=dict(eps=1e-5, fused=False)))
-    assert fused.policy.critic.optimizer.defaults["fused"] and not looped.policy.critic.optimizer.defaults["fused"]
-    looped.policy.load_state_dict(fused.policy.state_dict())
-    before = [p.detach().clone() for p in fused.policy.critic.parameters()]
-    fused.n_off_policy_updates = looped.n_off_policy_updates = 6
-    for model in (fused, looped):
-        model.replay_buffer = fused.replay_buffer  # the same samples, drawn from the same seeds
-        th.manual_seed(1)
-        np.random.seed(1)
-        model._train_off_policy()
-    assert not all(th.equal(a, b) for a, b in zip(before, fused.policy.critic.parameters()))
-    for a, b in zip(fused.policy.parameters(), looped.policy.parameters(), strict=True):
-        th.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)
-
-
-def test_a_model_saved_with_looped_adam_loads_with_the_fused_kernel(tmp_path):
-    model = filled_model(n_off_policy_updates=2)
-    for optimizer in (model.policy.critic.optimizer, model.policy.actor_optimizer):
-        for group in optimizer.param_groups:
-            group["fused"] = None  # as saved before the fused default
-    model.save(tmp_path / "model.zip")
-    loaded = HMFP.load(tmp_path / "model.zip")
-    groups = [g for o in (loaded.policy.critic.optimizer, loaded.policy.actor_optimizer) for g in o.param_groups]
-    assert [g["fused"] for g in groups] == [True] * len(groups)
-    assert not loaded.policy.optimizer.param_groups[0]["fused"]
-
-
 def test_polyak_update_foreach_is_sb3s_polyak_update():
     online = [th.randn(3, 4), th.randn(5)]
     target = [th.randn(3, 4), th.randn(5)]

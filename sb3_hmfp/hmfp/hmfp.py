@@ -569,28 +569,6 @@ class HMFP(PPO):
         state_dicts = ["policy", "policy.optimizer", "policy.critic.optimizer", "policy.actor_optimizer"]
         return state_dicts, []
 
-    def set_parameters(
-        self,
-        load_path_or_dict: str | dict[str, th.Tensor],
-        exact_match: bool = True,
-        device: th.device | str = "auto",
-    ) -> None:
-        """
-        SB3's ``set_parameters``; then the off-policy optimisers keep the implementation (fused, foreach) this
-        model was built with, since a loaded optimiser state brings the saved one: which kernel does Adam's
-        arithmetic is not learnt state, and a model saved before the fused default trains on with it.
-
-        :param load_path_or_dict: as for SB3's ``set_parameters``
-        :param exact_match: as for SB3's ``set_parameters``
-        :param device: as for SB3's ``set_parameters``
-        """
-        super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
-        for optimizer in (self.policy.critic.optimizer, self.policy.actor_optimizer):
-            for group in optimizer.param_groups:
-                for implementation in ("fused", "foreach"):
-                    if implementation in optimizer.defaults:
-                        group[implementation] = optimizer.defaults[implementation]
-
     #: How many off-policy phases of critic-only updates ``from_ppo`` gives a new critic before it steers the actor.
     FROM_PPO_WARMUP_PHASES = 25
 

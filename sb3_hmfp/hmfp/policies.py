@@ -134,7 +134,6 @@ class HMFPPolicy(ActorCriticPolicy):
     ``optimizer_kwargs`` as PPO's, so by default Adam with ``eps=1e-5`` (SB3's ``ActorCriticPolicy`` default),
     where SB3's TD3 uses Adam's own ``1e-8``: a documented choice, so that one ``optimizer_kwargs`` sets all three
     optimisers; every benchmark result of this package was made with it.
-    The two off-policy optimisers use PyTorch's fused Adam kernel where it exists (``off_policy_optimizer_kwargs``).
 
     :param net_arch: as for ``ActorCriticPolicy``; a dict may also name ``qf`` (the critic's hidden
         layers, default ``[400, 300]``); a plain list sets ``pi``, ``vf`` and ``qf`` alike.
@@ -185,30 +184,12 @@ class HMFPPolicy(ActorCriticPolicy):
         self.actor_target = copy.deepcopy(self._online_deterministic_actor())
         self.actor_target.requires_grad_(False)
         # Learning rates are set by the algorithm from its own schedules before every update.
-        off_policy_kwargs = self.off_policy_optimizer_kwargs()
         self.critic.optimizer = self.optimizer_class(  # type: ignore[call-arg]
-            self.critic.parameters(), lr=lr_schedule(1), **off_policy_kwargs
+            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )
         self.actor_optimizer = self.optimizer_class(  # type: ignore[call-arg]
-            self.deterministic_actor_parameters(), lr=lr_schedule(1), **off_policy_kwargs
+            self.deterministic_actor_parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )
-
-    def off_policy_optimizer_kwargs(self) -> dict[str, Any]:
-        """
-        The keyword arguments of the Q-critic's and the deterministic actor's optimisers: ``optimizer_kwargs``, and
-        for Adam or AdamW, unless ``optimizer_kwargs`` chooses an implementation (``fused`` or ``foreach``),
-        ``fused=True``: PyTorch's fused kernel (CPU, CUDA, MPS) does Adam's arithmetic in one pass over all
-        parameters, where PyTorch's default on CPU loops over them. On one CPU thread its step over the walker's
-        two 256-256 Q-networks takes ~0.85 ms instead of ~2.7 ms, and the off-policy phase makes one such step per
-        update. ``optimizer_kwargs=dict(fused=False)`` opts out. PPO's optimiser is SB3's, unchanged.
-
-        :return: the keyword arguments
-        """
-        kwargs = dict(self.optimizer_kwargs)
-        is_adam = self.optimizer_class in (th.optim.Adam, th.optim.AdamW)
-        if is_adam and "fused" not in kwargs and "foreach" not in kwargs:
-            kwargs["fused"] = True
-        return kwargs
 
     def make_critic(self) -> ContinuousCritic:
         """Build a Q-critic with its own features extractor (as TD3 does by default)."""
