@@ -778,3 +778,21 @@ def test_bad_output_or_storage_gets_one_line(extra, message, tmp_path):
     lines = result.stderr.strip().splitlines()
     assert result.returncode != 0 and len(lines) == 1, result.stderr[-2000:]
     assert message.replace("FILE", str(afile)) in lines[0] and "s3cret" not in result.stderr + result.stdout
+
+
+BENCHMARK_CONFIGS = sorted((pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "configs").glob("*.yml"))
+
+
+@pytest.mark.parametrize("path", BENCHMARK_CONFIGS, ids=[path.stem for path in BENCHMARK_CONFIGS])
+def test_every_benchmark_config_is_a_valid_hmfp_entry(path):
+    # A misspelt option or an impossible value fails here, not an hour into a screen.
+    from sb3_hmfp.checks import read_yml
+    from sb3_hmfp.config import normalize_kwargs, to_hmfp_kwargs
+
+    entries = read_yml(path)
+    assert entries, f"{path} has no entry"
+    for env_id, entry in entries.items():
+        kwargs = to_hmfp_kwargs(dict(entry))
+        normalize_kwargs(entry)
+        model = HMFP(entry.get("policy", "MlpPolicy"), env_id, _init_setup_model=False, **kwargs)
+        assert model.n_off_policy_updates == entry.get("n_off_policy_updates", model.n_off_policy_updates)
