@@ -796,3 +796,32 @@ def test_every_benchmark_config_is_a_valid_hmfp_entry(path):
         normalize_kwargs(entry)
         model = HMFP(entry.get("policy", "MlpPolicy"), env_id, _init_setup_model=False, **kwargs)
         assert model.n_off_policy_updates == entry.get("n_off_policy_updates", model.n_off_policy_updates)
+
+
+def test_two_commands_started_together_into_one_folder_both_enter_its_meta(tmp_path, monkeypatch):
+    # The screen scripts start one command per seed side by side into one folder; each measures the machine
+    # (seconds) before adding itself to meta.json, and neither may write over the other's command and runs.
+    import threading
+
+    from sb3_hmfp.benchmark import suite
+
+    def slow_machine_info():
+        time.sleep(0.5)
+        return {"cpu": "test"}
+
+    monkeypatch.setattr(suite, "machine_info", slow_machine_info)
+    folder = tmp_path / "bench"
+    threads = [
+        threading.Thread(
+            target=suite.check_folder,
+            args=(folder, suite.make_specs("Pendulum-v1", ["hmfp"], [seed], 1000, 500, 2, 2, None), f"command for seed {seed}"),
+        )
+        for seed in (1, 2)
+    ]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    meta = json.loads((folder / "meta.json").read_text())
+    assert sorted(entry["command"] for entry in meta["commands"]) == ["command for seed 1", "command for seed 2"]
+    assert meta["runs"] == ["hmfp_seed1", "hmfp_seed2"]

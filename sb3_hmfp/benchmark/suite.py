@@ -4,6 +4,7 @@ resumable, with its metadata; the report is built from the folder afterwards.
 """
 
 import concurrent.futures
+import contextlib
 import dataclasses
 import json
 import multiprocessing
@@ -13,6 +14,7 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from importlib import metadata
 
 from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, is_finished, run
@@ -191,42 +193,67 @@ def make_specs(
     ]
 
 
+@contextlib.contextmanager
+def folder_lock(folder: pathlib.Path) -> Iterator[None]:
+    """
+    Hold an exclusive lock on ``folder`` (``flock`` on the directory itself, so that no lock file is left in a
+    result folder) while the block runs: two benchmark commands started side by side into one folder (as the
+    screen scripts do, one seed each) then update its ``meta.json`` one after the other instead of each writing
+    over the other's command. Where ``fcntl`` does not exist (Windows), nothing is locked.
+
+    :param folder: an existing directory
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    descriptor = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(descriptor, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(descriptor)  # closing releases the lock
+
+
 def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> dict:
     """
-    Create or re-open the benchmark folder's ``meta.json``.
+    Create or re-open the benchmark folder's ``meta.json`` and add this command to it, under the folder's lock
+    (``folder_lock``), re-reading the file inside the lock: a command started beside another into the same
+    folder keeps the other's command and runs.
 
     :raises UsageError: when the folder holds a benchmark made under another protocol
     """
     protocol = {key: getattr(specs[0], key) for key in PROTOCOL_KEYS}
+    entry = {
+        "command": command,
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "machine": machine_info(),  # seconds of speed probes: measured before the lock is taken
+        "algos": sorted({s.algo for s in specs}),
+        "seeds": sorted({s.seed for s in specs}),
+        "n_timesteps": specs[0].n_timesteps,
+        "time_budget": specs[0].time_budget,
+    }
+    folder.mkdir(parents=True, exist_ok=True)
     meta_path = folder / "meta.json"
-    if meta_path.exists():
-        meta = json.loads(meta_path.read_text())
-        differences = [
-            f"{key}: {meta['protocol'].get(key)!r} there, {value!r} here"
-            for key, value in protocol.items()
-            if meta["protocol"].get(key) != value
-        ]
-        if differences:
-            raise UsageError(
-                f"{folder} holds a benchmark made by a different command ({'; '.join(differences)}); "
-                "use another --output folder"
-            )
-    else:
-        folder.mkdir(parents=True, exist_ok=True)
-        meta = {"protocol": protocol, "commands": []}
-    meta["commands"].append(
-        {
-            "command": command,
-            "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
-            "machine": machine_info(),
-            "algos": sorted({s.algo for s in specs}),
-            "seeds": sorted({s.seed for s in specs}),
-            "n_timesteps": specs[0].n_timesteps,
-            "time_budget": specs[0].time_budget,
-        }
-    )
-    meta["runs"] = sorted(set(meta.get("runs", [])) | {s.name for s in specs})
-    write_json_atomically(meta_path, meta)  # atomically: a kill here leaves the previous meta.json
+    with folder_lock(folder):
+        if meta_path.exists():
+            meta = json.loads(meta_path.read_text())
+            differences = [
+                f"{key}: {meta['protocol'].get(key)!r} there, {value!r} here"
+                for key, value in protocol.items()
+                if meta["protocol"].get(key) != value
+            ]
+            if differences:
+                raise UsageError(
+                    f"{folder} holds a benchmark made by a different command ({'; '.join(differences)}); "
+                    "use another --output folder"
+                )
+        else:
+            meta = {"protocol": protocol, "commands": []}
+        meta["commands"].append(entry)
+        meta["runs"] = sorted(set(meta.get("runs", [])) | {s.name for s in specs})
+        write_json_atomically(meta_path, meta)  # atomically: a kill here leaves the previous meta.json
     return meta
 
 
