@@ -813,8 +813,7 @@ def test_two_commands_started_together_into_one_folder_both_enter_its_meta(tmp_p
     folder = tmp_path / "bench"
     specs = {seed: suite.make_specs("Pendulum-v1", ["hmfp"], [seed], 1000, 500, 2, 2, None) for seed in (1, 2)}
     threads = [
-        threading.Thread(target=suite.check_folder, args=(folder, specs[seed], f"command for seed {seed}"))
-        for seed in (1, 2)
+        threading.Thread(target=suite.check_folder, args=(folder, specs[seed], f"command for seed {seed}")) for seed in (1, 2)
     ]
     for thread in threads:
         thread.start()
