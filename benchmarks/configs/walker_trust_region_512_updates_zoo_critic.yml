@@ -1,0 +1,40 @@
+# BipedalWalker-v3: walker_trust_region_512_updates.yml (the trust region toward a target KL of 0.02, 512 off-policy
+# updates of 256 per 2048-step rollout: the best 500k screen, IQM 308.7) with the critic settings of rl-zoo's tuned
+# SAC and TQC walker entries, which lifted 256 updates of 512 on both seeds run: the Q target discounted by 0.98
+# (off_policy_gamma; PPO's GAE keeps gamma 0.99) and targets averaged with tau 0.02. The only changes. Run at 500k by:
+#   bash benchmarks/walker_stability_screen.sh trust-region-512-updates-zoo-critic 0
+# Result: benchmarks/results/BipedalWalker-v3-trust-region-512-updates-zoo-critic (see benchmarks/NOTES.md).
+BipedalWalker-v3: the trust-region screen config (walker_trust_region.yml: the shipped walker entry plus
+# off_policy_kl_coef 10 adapted toward off_policy_target_kl 0.02) with 512 off-policy updates per 2048-step rollout
+# instead of 256 (0.25 critic updates per env step instead of 0.125): more critic fitting per sample, while the
+# trust region bounds how far the extra actor steps move the policy. The only change. Screened at 500k steps by:
+#   bash benchmarks/walker_stability_screen.sh trust-region-512-updates 0 1
+# Result: benchmarks/results/BipedalWalker-v3-trust-region-512-updates (see benchmarks/NOTES.md).
+BipedalWalker-v3:
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_envs: 8
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.18
+  ent_coef: 0.0
+  learning_rate: !!float 3e-4
+  actor_learning_rate: !!float 1e-4
+  critic_learning_rate: !!float 1e-3
+  buffer_size: 300000
+  learning_starts: 10000
+  off_policy_batch_size: 256
+  n_off_policy_updates: 512
+  n_critics: 2
+  policy_delay: 2
+  target_policy_noise: 0.2
+  target_noise_clip: 0.5
+  tau: 0.02
+  off_policy_gamma: 0.98
+  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
+  off_policy_kl_coef: 10.0
+  off_policy_target_kl: 0.02
