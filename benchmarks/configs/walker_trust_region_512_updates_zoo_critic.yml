@@ -4,12 +4,6 @@
 # (off_policy_gamma; PPO's GAE keeps gamma 0.99) and targets averaged with tau 0.02. The only changes. Run at 500k by:
 #   bash benchmarks/walker_stability_screen.sh trust-region-512-updates-zoo-critic 0
 # Result: benchmarks/results/BipedalWalker-v3-trust-region-512-updates-zoo-critic (see benchmarks/NOTES.md).
-BipedalWalker-v3: the trust-region screen config (walker_trust_region.yml: the shipped walker entry plus
-# off_policy_kl_coef 10 adapted toward off_policy_target_kl 0.02) with 512 off-policy updates per 2048-step rollout
-# instead of 256 (0.25 critic updates per env step instead of 0.125): more critic fitting per sample, while the
-# trust region bounds how far the extra actor steps move the policy. The only change. Screened at 500k steps by:
-#   bash benchmarks/walker_stability_screen.sh trust-region-512-updates 0 1
-# Result: benchmarks/results/BipedalWalker-v3-trust-region-512-updates (see benchmarks/NOTES.md).
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
