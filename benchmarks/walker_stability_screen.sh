@@ -9,10 +9,5 @@
 # e.g. `bash benchmarks/walker_stability_screen.sh critic-layer-norm 1 0 2`. Started again, it resumes unfinished
 # runs and skips finished ones.
 set -euo pipefail
-[ "$#" -ge 2 ] || { echo "usage: $0 VARIANT SEED... (VARIANT: benchmarks/configs/walker_<variant>.yml, dashes for underscores)" >&2; exit 2; }
-variant=$1; shift
-config="benchmarks/configs/walker_${variant//-/_}.yml"
-[ -f "$config" ] || { echo "$0: no config $config for the variant '$variant'" >&2; exit 2; }
-python -m sb3_hmfp.benchmark --env BipedalWalker-v3 --algos hmfp --seeds "$@" --n-timesteps 500000 \
-    --eval-freq 40000 --n-jobs 1 --hmfp-config "$config" \
-    --output "benchmarks/results/BipedalWalker-v3-$variant" --refresh 300
+. "$(dirname "$0")/variant_screen.sh"
+variant_screen BipedalWalker-v3 walker 500000 40000 300 "$@"
