@@ -45,20 +45,23 @@ def test_her_is_refused_with_one_line():
         HMFP("MlpPolicy", "Pendulum-v1", replay_buffer_class=HerReplayBuffer)
 
 
-def test_n_step_buffer_gives_the_q_target_its_discounts():
+@pytest.mark.parametrize("off_policy_gamma, q_gamma", [(None, 0.9), (0.5, 0.5)])
+def test_n_step_buffer_gives_the_q_target_its_discounts(off_policy_gamma, q_gamma):
     model = HMFP(
         "MlpPolicy",
         "Pendulum-v1",
         replay_buffer_class=NStepReplayBuffer,
         replay_buffer_kwargs=dict(n_steps=3),
         gamma=0.9,
+        off_policy_gamma=off_policy_gamma,
         seed=0,
         **dict(SMALL, n_off_policy_updates=0),
     )
     model.learn(256)
-    assert model.replay_buffer.gamma == 0.9  # the algorithm's gamma unless the kwargs say otherwise
+    # The Q target's discount (off_policy_gamma, else the algorithm's gamma) unless the kwargs say otherwise.
+    assert model.replay_buffer.gamma == q_gamma
     batch = model.replay_buffer.sample(64)
-    assert batch.discounts is not None and not th.allclose(batch.discounts, th.full_like(batch.discounts, 0.9))
+    assert batch.discounts is not None and not th.allclose(batch.discounts, th.full_like(batch.discounts, q_gamma))
     with th.no_grad():
         next_q = th.cat(
             model.policy.critic_target(batch.next_observations, model.policy.target_critic_action(batch.next_observations)), 1
@@ -68,20 +71,6 @@ def test_n_step_buffer_gives_the_q_target_its_discounts():
             th.nn.functional.mse_loss(q, target) for q in model.policy.critic(batch.observations, batch.actions)
         ).item()
     assert model._update_critic(batch) == pytest.approx(expected, rel=1e-6)
-
-
-def test_n_step_replay_discounts_by_off_policy_gamma_when_given():
-    model = HMFP(
-        "MlpPolicy",
-        "Pendulum-v1",
-        replay_buffer_class=NStepReplayBuffer,
-        replay_buffer_kwargs=dict(n_steps=3),
-        gamma=0.9,
-        off_policy_gamma=0.5,
-        seed=0,
-        **dict(SMALL, n_off_policy_updates=0),
-    )
-    assert model.replay_buffer.gamma == 0.5  # the Q target's discount, not PPO's
 
 
 def test_replay_buffer_of_another_env_or_n_envs_is_refused_at_load(tmp_path):
