@@ -689,8 +689,8 @@ def polyak_update_foreach(params: Iterable[th.Tensor], target_params: Iterable[t
     """
     SB3's ``polyak_update`` (``target <- (1 - tau) target + tau param``) as one ``torch._foreach_lerp_`` over all
     tensors, as PyTorch's own ``swa_utils.get_ema_multi_avg_fn`` does, instead of two in-place operations per
-    tensor: the same average (up to float rounding), ~4x faster on CPU over the walker's critics, and made twice
-    per actor update.
+    tensor: the same average (up to float rounding), 0.08 ms instead of 0.37 ms over the walker's critics on one
+    Intel Xeon thread (``benchmarks/NOTES.md``), and made twice per actor update.
 
     :param params: the online parameters
     :param target_params: the target parameters, in the same order, updated in place
