@@ -144,6 +144,7 @@ def train_walker(
     eval_freq: int = 25_000,
     eval_episodes: int = 10,
     final_eval_episodes: int = 100,
+    eval_envs: int = 10,
     save_freq: int = 50_000,
     resume: bool = False,
     progress_bar: bool = True,
@@ -163,6 +164,8 @@ def train_walker(
     :param eval_freq: evaluate every this many env steps (summed over the training envs)
     :param eval_episodes: episodes per periodic evaluation
     :param final_eval_episodes: episodes of the final deterministic evaluation
+    :param eval_envs: evaluation envs stepped together (at most ``final_eval_episodes``), the policy's forward pass
+        batched over them; SB3's ``evaluate_policy`` gives each the same number of episodes
     :param save_freq: checkpoint every this many env steps
     :param resume: continue from the latest checkpoint in ``output/checkpoints`` if there is one
     :param progress_bar: show a progress bar
@@ -185,7 +188,8 @@ def train_walker(
     kwargs = to_hmfp_kwargs(entry)
 
     env = make_envs(env_id, n_envs, seed, normalize, training=True)
-    eval_env = make_envs(env_id, 1, seed + 1000, normalize, training=False)
+    n_eval_envs = min(eval_envs, max(eval_episodes, final_eval_episodes))
+    eval_env = make_envs(env_id, n_eval_envs, seed + 1000, normalize, training=False)
     previous = resume_point(checkpoints, normalize is not None) if resume else None
     if resume and previous is None and held_run_files(output):
         if (
@@ -275,6 +279,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--eval-freq", type=int, default=25_000)
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--final-eval-episodes", type=int, default=100)
+    parser.add_argument("--eval-envs", type=int, default=10, help="evaluation envs stepped together (faster evaluations)")
     parser.add_argument("--save-freq", type=int, default=50_000)
     parser.add_argument("--resume", action="store_true", help="continue from the newest complete checkpoint")
     parser.add_argument("--overwrite", action="store_true", help="start afresh in a folder that holds a run, deleting it")
@@ -289,6 +294,7 @@ def main(argv: list[str] | None = None) -> None:
             ("--eval-freq", args.eval_freq),
             ("--eval-episodes", args.eval_episodes),
             ("--final-eval-episodes", args.final_eval_episodes),
+            ("--eval-envs", args.eval_envs),
             ("--save-freq", args.save_freq),
             ("--keep-checkpoints", args.keep_checkpoints),
         ]:
@@ -310,6 +316,7 @@ def main(argv: list[str] | None = None) -> None:
             eval_freq=args.eval_freq,
             eval_episodes=args.eval_episodes,
             final_eval_episodes=args.final_eval_episodes,
+            eval_envs=args.eval_envs,
             save_freq=args.save_freq,
             resume=args.resume,
             progress_bar=not args.no_progress_bar,

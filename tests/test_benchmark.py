@@ -200,6 +200,38 @@ def test_best_model_is_evaluated_with_its_own_normalisation(tmp_path):
     assert result["best_returns"] == pytest.approx(returns)
 
 
+def test_evaluations_step_several_envs_together_and_measure_every_episode(tmp_path, monkeypatch):
+    import stable_baselines3.common.evaluation as evaluation
+
+    from sb3_hmfp.benchmark.runner import run
+    from sb3_hmfp.benchmark.suite import make_specs
+
+    calls = []
+    real = evaluation.evaluate_policy
+
+    def recording(model, env, n_eval_episodes, **kwargs):
+        calls.append((env.num_envs, n_eval_episodes))
+        return real(model, env, n_eval_episodes=n_eval_episodes, **kwargs)
+
+    monkeypatch.setattr(evaluation, "evaluate_policy", recording)
+    folder = tmp_path / "pendulum"
+    # Periodic evaluations of 2 episodes at 512 and 1024 steps, then the last and the best model over 5 each;
+    # run in this process (the benchmark command runs each in a process of its own), so that the calls are seen.
+    (spec,) = make_specs("Pendulum-v1", ["hmfp"], [0], 1024, 512, 2, 5, None, eval_envs=3)
+    result = run(spec, folder)
+    # Never more envs than an evaluation has episodes (a second run: 2 final episodes over 2 envs).
+    (small,) = make_specs("Pendulum-v1", ["hmfp"], [1], 1024, 1024, 1, 2, None, eval_envs=3)
+    run(small, folder)
+    assert calls == [(3, 2), (3, 2), (3, 5), (3, 5), (2, 1), (2, 2), (2, 2)]
+    assert len(result["final_returns"]) == 5 and len(result["best_returns"]) == 5
+    # How a run is evaluated is no part of the protocol: one folder takes commands with other counts, and each
+    # command's entry says its own.
+    command = [*TINY[:3], "hmfp", "--seeds", "0", "--n-timesteps", "1024", "--eval-freq", "512", "--eval-episodes", "2"]
+    for eval_envs in ["3", "1"]:
+        benchmark_main([*command, "--final-eval-episodes", "5", "--eval-envs", eval_envs, "--output", str(folder)])
+    assert [entry["eval_envs"] for entry in json.loads((folder / "meta.json").read_text())["commands"]] == [3, 1]
+
+
 def test_episode_budget_ends_runs_and_counts_as_finished(tmp_path):
     from sb3_hmfp.benchmark.suite import make_specs, progress_lines
 
@@ -382,6 +414,7 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-minutes", "-1"], "--eval-minutes must be a positive"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-freq", "0"], "--eval-freq must be a positive number, got 0"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-episodes", "0"], "--eval-episodes must be a positive"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-envs", "0"], "--eval-envs must be a positive number, got 0"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--seeds", "0", "1", "0"], "--seeds names 0 more than once"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "ppo", "hmfp"], "--algos names hmfp more than once"),
     ],
@@ -529,6 +562,20 @@ def test_worker_with_another_protocol_than_the_study_is_refused(tmp_path):
             [*TINY, "--max-episodes", "5", "--storage", storage, "--study-name", "bench", "--output", str(tmp_path / "b")]
         )
     assert not (tmp_path / "b" / "hmfp_seed0").exists()
+
+
+def test_workers_may_evaluate_with_other_numbers_of_envs_than_the_study(tmp_path):
+    from sb3_hmfp.benchmark.distributed import check_same_benchmark, open_study
+    from sb3_hmfp.benchmark.suite import make_specs
+
+    storage = str(tmp_path / "study.log")
+    study = open_study(storage, "bench", make_specs("Pendulum-v1", ["hmfp"], [0], 2048, 1024, 1, 2, None))
+    check_same_benchmark(study, make_specs("Pendulum-v1", ["hmfp"], [0], 2048, 1024, 1, 2, None, eval_envs=1), "bench")
+    # A study made before runs had the field: its specs lack it.
+    study.set_user_attr("specs", [{k: v for k, v in data.items() if k != "eval_envs"} for data in study.user_attrs["specs"]])
+    check_same_benchmark(study, make_specs("Pendulum-v1", ["hmfp"], [0], 2048, 1024, 1, 2, None), "bench")
+    with pytest.raises(Exception, match="eval_freq: 1024 there, 512 here"):
+        check_same_benchmark(study, make_specs("Pendulum-v1", ["hmfp"], [0], 2048, 512, 1, 2, None), "bench")
 
 
 @pytest.mark.slow

@@ -69,6 +69,28 @@ def test_trains_evaluates_saves_and_resumes(tmp_path, tiny_config, capsys):
     assert summary["timesteps"] == 768
 
 
+def test_evaluations_step_several_envs_together(tmp_path, tiny_config, monkeypatch):
+    import stable_baselines3.common.callbacks as callbacks
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    import sb3_hmfp.walker as walker
+
+    calls = []
+
+    def recording(model, env, n_eval_episodes=10, **kwargs):
+        calls.append((env.num_envs, n_eval_episodes))
+        return evaluate_policy(model, env, n_eval_episodes=n_eval_episodes, **kwargs)
+
+    monkeypatch.setattr(callbacks, "evaluate_policy", recording)  # EvalCallback's periodic evaluations
+    monkeypatch.setattr(walker, "evaluate_policy", recording)  # the final one
+    common = dict(env_id="Pendulum-v1", hyperparams=tiny_config, eval_freq=256, save_freq=256, progress_bar=False)
+    train_walker(tmp_path / "run", eval_episodes=2, final_eval_episodes=5, eval_envs=3, **common)
+    assert calls == [(3, 2), (3, 2), (3, 5)]
+    calls.clear()  # never more envs than the evaluations have episodes
+    train_walker(tmp_path / "small", eval_episodes=1, final_eval_episodes=2, eval_envs=3, **common)
+    assert calls == [(2, 1), (2, 1), (2, 2)]
+
+
 def test_command_line_runs(tmp_path, tiny_config):
     main(
         [
@@ -121,6 +143,7 @@ def test_schedule_strings_become_schedules(tiny_config):
         (["--save-freq", "0"], "--save-freq must be a positive number, got 0"),
         (["--eval-freq", "0"], "--eval-freq must be a positive number, got 0"),
         (["--eval-episodes", "0"], "--eval-episodes must be a positive number"),
+        (["--eval-envs", "0"], "--eval-envs must be a positive number, got 0"),
         (["--env", "BipedalWalker-v9"], "unknown --env 'BipedalWalker-v9' (did you mean"),
         (["--env", "Pendulum-v1", "--hyperparams", "BAD_YML"], "bad.yml, line 3 is not valid YAML"),
         (["--env", "Pendulum-v1", "--hyperparams", "missing.yml"], "cannot read the config file missing.yml"),

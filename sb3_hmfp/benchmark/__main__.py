@@ -55,6 +55,12 @@ def run_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--final-eval-episodes", type=int, default=100)
+    parser.add_argument(
+        "--eval-envs",
+        type=int,
+        default=10,
+        help="evaluation envs stepped together, the policy batched over them (the same episodes, measured faster)",
+    )
     parser.add_argument("--threshold", type=float, default=None, help="return for time-to-threshold (default per env)")
     parser.add_argument("--n-jobs", type=int, default=1, help="parallel runs (one torch thread each)")
     parser.add_argument("--output", default=None, help="results folder (default: benchmarks/results/<env>)")
@@ -99,6 +105,7 @@ def main(argv: list[str] | None = None) -> None:
             args.max_episodes,
             args.time_budget,
             args.eval_minutes,
+            args.eval_envs,
         )
         output = args.output or f"benchmarks/results/{args.env}"
         check_output_folder("--output", output)

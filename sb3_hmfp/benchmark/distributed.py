@@ -96,9 +96,13 @@ def check_same_benchmark(study, specs: list[RunSpec], study_name: str) -> None:
     :raises UsageError: when the study was created by a command with other runs or another protocol (every
         worker must pass the same arguments, or the gathered report would mix protocols)
     """
-    theirs = study.user_attrs.get("specs")
-    ours = [dataclasses.asdict(spec) for spec in specs]
-    if theirs is None or theirs == ours:
+    if study.user_attrs.get("specs") is None:
+        return
+    # How many envs evaluate a run is how it is measured, not what: workers may differ in it (and studies made
+    # before it was a field lack it).
+    theirs = [{k: v for k, v in data.items() if k != "eval_envs"} for data in study.user_attrs["specs"]]
+    ours = [{k: v for k, v in dataclasses.asdict(spec).items() if k != "eval_envs"} for spec in specs]
+    if theirs == ours:
         return
     differences = [
         f"{key}: {theirs[0].get(key)!r} there, {value!r} here" for key, value in ours[0].items() if theirs[0].get(key) != value

@@ -65,6 +65,10 @@ class RunSpec:
         (None: no time budget)
     :param eval_minutes: also evaluate (and checkpoint) every this many minutes of training wall-clock, so that
         runs of different speeds are all evaluated at the same training times (None: every ``eval_freq`` steps only)
+    :param eval_envs: evaluation envs stepped together in one process (at most as many as the final evaluation
+        has episodes), the policy's forward pass batched over them; SB3's ``evaluate_policy`` gives each the same
+        number of episodes, so the episodes measured are the same kind as with one env. How a run is evaluated,
+        not what is measured: not part of a folder's protocol, and each command records its own
     """
 
     algo: str
@@ -79,6 +83,7 @@ class RunSpec:
     max_episodes: int | None = None
     time_budget: float | None = None
     eval_minutes: float | None = None
+    eval_envs: int = 10
 
     @property
     def name(self) -> str:
@@ -312,7 +317,8 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         sync_best(run_dir, state, state["timesteps"])
     experiment = _experiment(spec, run_dir, checkpoint)
     model, _ = experiment.setup_experiment()
-    eval_env = experiment.create_envs(1, eval_env=True)
+    # One evaluation env for the periodic and the final evaluations, whose episodes follow on from each other.
+    eval_env = experiment.create_envs(min(spec.eval_envs, max(spec.eval_episodes, spec.final_eval_episodes)), eval_env=True)
     eval_env.seed(spec.seed + 10_000)
     metrics = EpisodeMetricsCallback(velocity=VELOCITY.get(spec.env_id))
     metrics.episodes = state["episodes"]
@@ -335,7 +341,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         if state.get("best") is None or read_best(run_dir) != state["best"]:
             return None
         agent = type(model).load(folder / "model.zip", device="cpu")
-        env = experiment.create_envs(1, eval_env=True, no_log=True)
+        env = experiment.create_envs(min(spec.eval_envs, n_episodes), eval_env=True, no_log=True)
         statistics = folder / spec.env_id / "vecnormalize.pkl"
         if statistics.exists():
             env = frozen_statistics(statistics, env)

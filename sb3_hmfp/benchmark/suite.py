@@ -142,11 +142,13 @@ def make_specs(
     max_episodes: int | None = None,
     time_budget: float | None = None,
     eval_minutes: float | None = None,
+    eval_envs: int = 10,
 ) -> list[RunSpec]:
     """
     Check the request and return its runs (same seeds for every algorithm; ``hmfp_config``: HMFP's yml file;
     ``max_episodes`` and ``time_budget``: an episode budget and a training-time budget in minutes besides the
-    step budget; ``eval_minutes``: evaluate every so many training minutes too; see ``RunSpec``).
+    step budget; ``eval_minutes``: evaluate every so many training minutes too; ``eval_envs``: evaluation envs
+    stepped together; see ``RunSpec``).
     """
     check_env(env_id, [])
     for flag, value in [
@@ -154,6 +156,7 @@ def make_specs(
         ("--eval-freq", eval_freq),
         ("--eval-episodes", eval_episodes),
         ("--final-eval-episodes", final_eval_episodes),
+        ("--eval-envs", eval_envs),
     ]:
         check_positive(flag, value, allow_none=False)
     check_distinct("--seeds", list(seeds))
@@ -185,6 +188,7 @@ def make_specs(
             max_episodes,
             time_budget,
             eval_minutes,
+            eval_envs,
         )
         # Seed by seed, so that a benchmark stopped part-way (runs of an hour or more) has every algorithm's
         # first seeds rather than all seeds of the first algorithms.
@@ -233,6 +237,7 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
         "seeds": sorted({s.seed for s in specs}),
         "n_timesteps": specs[0].n_timesteps,
         "time_budget": specs[0].time_budget,
+        "eval_envs": specs[0].eval_envs,
     }
     folder.mkdir(parents=True, exist_ok=True)
     meta_path = folder / "meta.json"
