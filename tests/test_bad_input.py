@@ -43,6 +43,8 @@ BAD = [
     ("gamma", 1.01),
     ("off_policy_gamma", 1.5),
     ("off_policy_gamma", -0.02),
+    ("off_policy_n_steps", 0),
+    ("off_policy_n_steps", 2.5),
     ("gae_lambda", -0.5),
     ("clip_range", 0.0),
     ("clip_range", -0.2),

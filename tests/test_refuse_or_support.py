@@ -45,19 +45,23 @@ def test_her_is_refused_with_one_line():
         HMFP("MlpPolicy", "Pendulum-v1", replay_buffer_class=HerReplayBuffer)
 
 
+N_STEP_BY_BUFFER = dict(replay_buffer_class=NStepReplayBuffer, replay_buffer_kwargs=dict(n_steps=3))
+
+
+@pytest.mark.parametrize("n_step", [N_STEP_BY_BUFFER, dict(off_policy_n_steps=3)], ids=["buffer", "off_policy_n_steps"])
 @pytest.mark.parametrize("off_policy_gamma, q_gamma", [(None, 0.9), (0.5, 0.5)])
-def test_n_step_buffer_gives_the_q_target_its_discounts(off_policy_gamma, q_gamma):
+def test_n_step_buffer_gives_the_q_target_its_discounts(n_step, off_policy_gamma, q_gamma):
     model = HMFP(
         "MlpPolicy",
         "Pendulum-v1",
-        replay_buffer_class=NStepReplayBuffer,
-        replay_buffer_kwargs=dict(n_steps=3),
         gamma=0.9,
         off_policy_gamma=off_policy_gamma,
         seed=0,
+        **n_step,
         **dict(SMALL, n_off_policy_updates=0),
     )
     model.learn(256)
+    assert isinstance(model.replay_buffer, NStepReplayBuffer) and model.replay_buffer.n_steps == 3
     # The Q target's discount (off_policy_gamma, else the algorithm's gamma) unless the kwargs say otherwise.
     assert model.replay_buffer.gamma == q_gamma
     batch = model.replay_buffer.sample(64)
@@ -71,6 +75,28 @@ def test_n_step_buffer_gives_the_q_target_its_discounts(off_policy_gamma, q_gamm
             th.nn.functional.mse_loss(q, target) for q in model.policy.critic(batch.observations, batch.actions)
         ).item()
     assert model._update_critic(batch) == pytest.approx(expected, rel=1e-6)
+
+
+def test_n_step_returns_survive_save_and_load(tmp_path):
+    model = HMFP("MlpPolicy", "Pendulum-v1", off_policy_n_steps=4, seed=0, **SMALL)
+    model.learn(128)
+    model.save(tmp_path / "model.zip")
+    loaded = HMFP.load(tmp_path / "model.zip", env=make_vec_env("Pendulum-v1"))
+    assert loaded.off_policy_n_steps == 4
+    assert isinstance(loaded.replay_buffer, NStepReplayBuffer) and loaded.replay_buffer.n_steps == 4
+    loaded.learn(128)  # and it trains on
+
+
+def test_n_step_returns_with_a_buffer_of_ones_own_or_dict_observations_are_refused():
+    from stable_baselines3.common.buffers import ReplayBuffer
+
+    with pytest.raises(ValueError, match=r"off_policy_n_steps must be 1 with a replay_buffer_class of one's own"):
+        HMFP("MlpPolicy", "Pendulum-v1", off_policy_n_steps=3, replay_buffer_class=ReplayBuffer)
+    import gymnasium as gym
+    from envs import DictObsWrapper
+
+    with pytest.raises(ValueError, match=r"off_policy_n_steps=3 needs Box observations"):
+        HMFP("MultiInputPolicy", DictObsWrapper(gym.make("Pendulum-v1")), off_policy_n_steps=3)
 
 
 def test_replay_buffer_of_another_env_or_n_envs_is_refused_at_load(tmp_path):

@@ -100,6 +100,11 @@ class HMFP(PPO):
         discounts by 0.999: a shorter horizon bootstraps less error into the critic that steers the actor. None
         (default): ``gamma``, one discount for both halves, as in the paper. An n-step replay buffer discounts
         by it too
+    :param off_policy_n_steps: Steps of reward in the Q target (SB3's n-step returns, its ``NStepReplayBuffer``):
+        y = r_t + ... + g^(k-1) r_(t+k-1) + g^k (1 - d) Q_targ(s_(t+k), mu_targ(s_(t+k))) with g the Q target's
+        discount and k = n, or fewer where the episode ends; SB3's off-policy algorithms call it ``n_steps``,
+        which is PPO's rollout length here. 1 (default): the one-step target. Only with the default
+        ``replay_buffer_class`` (None) and Box observations, as in SB3
     :param n_off_policy_updates: Number of off-policy (DDPG) updates after each PPO update; 0 is plain PPO
     :param off_policy_actor_weight: Weight of the off-policy actor loss -Q(s, mu_theta(s)); 0 trains the
         critic but leaves the actor to PPO
@@ -178,6 +183,7 @@ class HMFP(PPO):
         off_policy_batch_size: int = 64,
         tau: float = 0.005,
         off_policy_gamma: float | None = None,
+        off_policy_n_steps: int = 1,
         n_off_policy_updates: int = 64,
         off_policy_actor_weight: float = 1.0,
         critic_warmup_updates: int = 0,
@@ -272,6 +278,7 @@ class HMFP(PPO):
         self.off_policy_batch_size = off_policy_batch_size
         self.tau = tau
         self.off_policy_gamma = off_policy_gamma
+        self.off_policy_n_steps = off_policy_n_steps
         self.n_off_policy_updates = n_off_policy_updates
         self.off_policy_actor_weight = off_policy_actor_weight
         self.critic_warmup_updates = critic_warmup_updates
@@ -297,8 +304,19 @@ class HMFP(PPO):
         self.actor_lr_schedule = FloatSchedule(
             self.learning_rate if self.actor_learning_rate is None else self.actor_learning_rate
         )
+        if self.off_policy_n_steps > 1 and isinstance(self.observation_space, spaces.Dict):
+            raise ValueError(
+                f"HMFP: off_policy_n_steps={self.off_policy_n_steps} needs Box observations: SB3's NStepReplayBuffer "
+                "has no Dict version (set off_policy_n_steps=1)"
+            )
         if self.replay_buffer_class is None:
-            self.replay_buffer_class = DictReplayBuffer if isinstance(self.observation_space, spaces.Dict) else ReplayBuffer
+            if self.off_policy_n_steps > 1:
+                replay_buffer_kwargs = {"n_steps": self.off_policy_n_steps, **self.replay_buffer_kwargs}
+                self.replay_buffer_class, self.replay_buffer_kwargs = NStepReplayBuffer, replay_buffer_kwargs
+            elif isinstance(self.observation_space, spaces.Dict):
+                self.replay_buffer_class = DictReplayBuffer
+            else:
+                self.replay_buffer_class = ReplayBuffer
         replay_buffer_kwargs = {"handle_timeout_termination": True, **self.replay_buffer_kwargs}
         if issubclass(self.replay_buffer_class, NStepReplayBuffer):
             replay_buffer_kwargs.setdefault("gamma", self.q_gamma)  # its discounts enter the Q target
@@ -714,6 +732,10 @@ def _check_hyperparameters(params: dict[str, Any]) -> None:
     for name in positive_ints:
         if not isinstance(params[name], (int, np.integer)) or params[name] < 1:
             fail(name, "an integer >= 1")
+    if not isinstance(params["off_policy_n_steps"], (int, np.integer)) or params["off_policy_n_steps"] < 1:
+        fail("off_policy_n_steps", "an integer >= 1")
+    if params["off_policy_n_steps"] > 1 and params["replay_buffer_class"] is not None:
+        fail("off_policy_n_steps", "1 with a replay_buffer_class of one's own (give that replay_buffer_kwargs)")
     for name in ["n_off_policy_updates", "learning_starts", "critic_warmup_updates"]:
         if not isinstance(params[name], (int, np.integer)) or params[name] < 0:
             fail(name, "an integer >= 0")
