@@ -3,6 +3,7 @@
 import pathlib
 from typing import Any
 
+import numpy as np
 from stable_baselines3.common.utils import LinearSchedule
 from torch import nn
 
@@ -24,6 +25,18 @@ EXPERIMENT_KEYS = frozenset(
         "env_kwargs",
     }
 )
+
+
+def evaluation_seed(seed: int, stream: int) -> int:
+    """
+    The seed of a run's evaluation envs (``VecEnv.seed``), drawn from the run's seed and the stream's number by
+    NumPy's ``SeedSequence``. ``VecEnv.seed(s)`` seeds env i with s + i, so ``seed + stream`` would give runs
+    seeded s and s + 1 all but one of their evaluation envs' episodes in common; these seeds lie far apart.
+
+    :param seed: the run's seed
+    :param stream: which of the run's evaluation streams (e.g. its periodic and its best model's evaluations)
+    """
+    return int(np.random.SeedSequence([seed, stream]).generate_state(1)[0])
 
 
 def parse_schedule(key: str, value: str) -> LinearSchedule:

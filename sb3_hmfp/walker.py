@@ -26,7 +26,7 @@ from sb3_hmfp import HMFP
 from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, checkpoint_steps, complete_checkpoints
 from sb3_hmfp.checkpoints import Checkpoint, check_readable, newest_complete, save_durably, write_json_atomically
 from sb3_hmfp.checks import UsageError, check_env, check_positive
-from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, to_hmfp_kwargs
+from sb3_hmfp.config import DEFAULT_HYPERPARAMS, evaluation_seed, load_entry, normalize_kwargs, to_hmfp_kwargs
 
 
 def make_envs(env_id: str, n_envs: int, seed: int, normalize: dict | None, training: bool) -> VecEnv:
@@ -164,8 +164,9 @@ def train_walker(
     :param eval_freq: evaluate every this many env steps (summed over the training envs)
     :param eval_episodes: episodes per periodic evaluation
     :param final_eval_episodes: episodes of the final deterministic evaluation
-    :param eval_envs: evaluation envs stepped together (at most ``final_eval_episodes``), the policy's forward pass
-        batched over them; SB3's ``evaluate_policy`` gives each the same number of episodes
+    :param eval_envs: evaluation envs stepped together (at most as many as an evaluation has episodes), the
+        policy's forward pass batched over them; SB3's ``evaluate_policy`` fixes each env's share of the episodes
+        in advance, so short episodes are not favoured
     :param save_freq: checkpoint every this many env steps
     :param resume: continue from the latest checkpoint in ``output/checkpoints`` if there is one
     :param progress_bar: show a progress bar
@@ -189,7 +190,7 @@ def train_walker(
 
     env = make_envs(env_id, n_envs, seed, normalize, training=True)
     n_eval_envs = min(eval_envs, max(eval_episodes, final_eval_episodes))
-    eval_env = make_envs(env_id, n_eval_envs, seed + 1000, normalize, training=False)
+    eval_env = make_envs(env_id, n_eval_envs, evaluation_seed(seed, 1000), normalize, training=False)
     previous = resume_point(checkpoints, normalize is not None) if resume else None
     if resume and previous is None and held_run_files(output):
         if (

@@ -17,6 +17,7 @@ from sb3_hmfp import HMFP
 from sb3_hmfp.benchmark.__main__ import main as benchmark_main
 from sb3_hmfp.benchmark.report import read_csv
 from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
+from sb3_hmfp.config import evaluation_seed
 
 TINY = [
     "--env",
@@ -195,7 +196,7 @@ def test_best_model_is_evaluated_with_its_own_normalisation(tmp_path):
     raw = DummyVecEnv([lambda: Monitor(gym.make("BipedalWalker-v3"))])
     normalised = VecNormalize.load(str(run / "best" / "BipedalWalker-v3" / "vecnormalize.pkl"), raw)
     normalised.training, normalised.norm_reward = False, False
-    normalised.seed(20_000)
+    normalised.seed(evaluation_seed(0, 20_000))
     returns, _ = evaluate_policy(agent, normalised, n_eval_episodes=1, deterministic=True, return_episode_rewards=True)
     assert result["best_returns"] == pytest.approx(returns)
 
@@ -224,12 +225,20 @@ def test_evaluations_step_several_envs_together_and_measure_every_episode(tmp_pa
     run(small, folder)
     assert calls == [(3, 2), (3, 2), (3, 5), (3, 5), (2, 1), (2, 2), (2, 2)]
     assert len(result["final_returns"]) == 5 and len(result["best_returns"]) == 5
-    # How a run is evaluated is no part of the protocol: one folder takes commands with other counts, and each
-    # command's entry says its own.
-    command = [*TINY[:3], "hmfp", "--seeds", "0", "--n-timesteps", "1024", "--eval-freq", "512", "--eval-episodes", "2"]
-    for eval_envs in ["3", "1"]:
-        benchmark_main([*command, "--final-eval-episodes", "5", "--eval-envs", eval_envs, "--output", str(folder)])
-    assert [entry["eval_envs"] for entry in json.loads((folder / "meta.json").read_text())["commands"]] == [3, 1]
+    assert result["spec"]["eval_envs"] == 3
+    # How a run is evaluated is no part of the protocol: one folder takes commands with other counts.
+    command = [*TINY[:3], "hmfp", "--seeds", "0", "2", "--n-timesteps", "1024", "--eval-freq", "512", "--eval-episodes", "2"]
+    benchmark_main([*command, "--final-eval-episodes", "5", "--eval-envs", "1", "--output", str(folder)])
+    assert json.loads((folder / "hmfp_seed2" / "result.json").read_text())["spec"]["eval_envs"] == 1
+
+
+def test_runs_evaluate_on_episodes_of_their_own():
+    # VecEnv.seed(s) seeds env i with s + i: the 10 evaluation envs of every run and stream get seeds no other
+    # run's envs get (with seed + 10_000, runs 0 and 1 would share 9 of 10 envs' episodes).
+    seeds = [
+        {evaluation_seed(run, stream) + env for env in range(10)} for run in range(100) for stream in (1000, 10_000, 20_000)
+    ]
+    assert len(set.union(*seeds)) == 10 * len(seeds)
 
 
 def test_episode_budget_ends_runs_and_counts_as_finished(tmp_path):

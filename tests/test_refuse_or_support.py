@@ -87,6 +87,35 @@ def test_n_step_returns_survive_save_and_load(tmp_path):
     loaded.learn(128)  # and it trains on
 
 
+@pytest.mark.parametrize("reset", ["learn", "load"])
+def test_n_step_targets_stop_where_the_env_was_reset(tmp_path, reset):
+    env = make_vec_env("Pendulum-v1", n_envs=1)  # 200-step episodes: none ends within 128 steps
+    model = HMFP("MlpPolicy", env, off_policy_n_steps=3, gamma=0.9, seed=0, **dict(SMALL, n_off_policy_updates=0))
+    model.learn(128)
+    if reset == "load":  # a resumed run: the model and its buffer from disk, a fresh env
+        model.save(tmp_path / "model.zip")
+        model.save_replay_buffer(tmp_path / "buffer.pkl")
+        model = HMFP.load(tmp_path / "model.zip", env=make_vec_env("Pendulum-v1", n_envs=1))
+        model.load_replay_buffer(tmp_path / "buffer.pkl")
+    model.learn(128)  # resets the env: rows from 128 on are another episode
+    buffer = model.replay_buffer
+    assert buffer.pos == 256 and not buffer.dones[:256].any()
+    # The transition two steps before the reset sums its own reward and the next one, and bootstraps from the
+    # s' stored at row 127, not from the new episode's first steps.
+    sample = buffer._get_samples(np.array([126]))
+    assert sample.discounts.item() == pytest.approx(0.81)
+    assert sample.rewards.item() == pytest.approx(buffer.rewards[126, 0] + 0.9 * buffer.rewards[127, 0], rel=1e-6)
+    assert th.allclose(sample.next_observations[0], th.as_tensor(buffer.next_observations[127, 0]))
+    assert sample.dones.item() == 0  # a truncation, not an end: the target bootstraps
+    # Within an episode the target runs its 3 steps.
+    assert buffer._get_samples(np.array([100])).discounts.item() == pytest.approx(0.729)
+
+
+def test_n_step_length_given_twice_is_refused():
+    with pytest.raises(ValueError, match=r"off_policy_n_steps=3 and replay_buffer_kwargs' n_steps=5 both set"):
+        HMFP("MlpPolicy", "Pendulum-v1", off_policy_n_steps=3, replay_buffer_kwargs=dict(n_steps=5))
+
+
 def test_n_step_returns_with_a_buffer_of_ones_own_or_dict_observations_are_refused():
     from stable_baselines3.common.buffers import ReplayBuffer
 

@@ -59,7 +59,7 @@ def run_parser() -> argparse.ArgumentParser:
         "--eval-envs",
         type=int,
         default=10,
-        help="evaluation envs stepped together, the policy batched over them (the same episodes, measured faster)",
+        help="evaluation envs stepped together, the policy batched over them (episodes of the same kind, measured faster)",
     )
     parser.add_argument("--threshold", type=float, default=None, help="return for time-to-threshold (default per env)")
     parser.add_argument("--n-jobs", type=int, default=1, help="parallel runs (one torch thread each)")

@@ -31,6 +31,7 @@ import numpy as np
 
 from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
 from sb3_hmfp.checkpoints import Checkpoint, fsync_path, newest_complete, write_json_atomically
+from sb3_hmfp.config import evaluation_seed
 
 #: First-evaluation thresholds for time-to-threshold ("solved" levels; Pendulum's is a common target).
 THRESHOLDS = {
@@ -51,7 +52,8 @@ class RunSpec:
 
     :param algo: rl-zoo algorithm name (``hmfp``, ``ppo``, ``ddpg``, ``td3``, ``sac``, ...)
     :param env_id: Gymnasium id
-    :param seed: seed of the run (training envs, model; evaluation env: ``seed + 10_000``)
+    :param seed: seed of the run (training envs, model; evaluation envs: ``evaluation_seed(seed, 10_000)``, and
+        ``evaluation_seed(seed, 20_000)`` for the best model's)
     :param n_timesteps: training budget in env steps
     :param max_episodes: training budget in training episodes (the paper counts episodes), summed over the
         training envs; the run ends at whichever budget comes first (None: steps only)
@@ -65,10 +67,11 @@ class RunSpec:
         (None: no time budget)
     :param eval_minutes: also evaluate (and checkpoint) every this many minutes of training wall-clock, so that
         runs of different speeds are all evaluated at the same training times (None: every ``eval_freq`` steps only)
-    :param eval_envs: evaluation envs stepped together in one process (at most as many as the final evaluation
-        has episodes), the policy's forward pass batched over them; SB3's ``evaluate_policy`` gives each the same
-        number of episodes, so the episodes measured are the same kind as with one env. How a run is evaluated,
-        not what is measured: not part of a folder's protocol, and each command records its own
+    :param eval_envs: evaluation envs stepped together in one process (at most as many as the periodic or the
+        final evaluation has episodes), the policy's forward pass batched over them; SB3's ``evaluate_policy``
+        fixes each env's share of the episodes in advance ((n + i) // n_envs), so short episodes are not
+        favoured, and the episodes measured are of the same kind as with one env (other ones). How a run is
+        evaluated, not what is measured: not part of a folder's protocol
     """
 
     algo: str
@@ -317,9 +320,9 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         sync_best(run_dir, state, state["timesteps"])
     experiment = _experiment(spec, run_dir, checkpoint)
     model, _ = experiment.setup_experiment()
-    # One evaluation env for the periodic and the final evaluations, whose episodes follow on from each other.
+    # One set of evaluation envs for the periodic and the final evaluations, whose episodes follow on from each other.
     eval_env = experiment.create_envs(min(spec.eval_envs, max(spec.eval_episodes, spec.final_eval_episodes)), eval_env=True)
-    eval_env.seed(spec.seed + 10_000)
+    eval_env.seed(evaluation_seed(spec.seed, 10_000))
     metrics = EpisodeMetricsCallback(velocity=VELOCITY.get(spec.env_id))
     metrics.episodes = state["episodes"]
 
@@ -345,7 +348,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         statistics = folder / spec.env_id / "vecnormalize.pkl"
         if statistics.exists():
             env = frozen_statistics(statistics, env)
-        env.seed(spec.seed + 20_000)
+        env.seed(evaluation_seed(spec.seed, 20_000))
         try:
             return evaluate(n_episodes, agent, env)
         finally:

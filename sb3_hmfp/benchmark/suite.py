@@ -237,7 +237,6 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
         "seeds": sorted({s.seed for s in specs}),
         "n_timesteps": specs[0].n_timesteps,
         "time_budget": specs[0].time_budget,
-        "eval_envs": specs[0].eval_envs,
     }
     folder.mkdir(parents=True, exist_ok=True)
     meta_path = folder / "meta.json"

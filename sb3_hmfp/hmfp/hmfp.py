@@ -309,6 +309,11 @@ class HMFP(PPO):
                 f"HMFP: off_policy_n_steps={self.off_policy_n_steps} needs Box observations: SB3's NStepReplayBuffer "
                 "has no Dict version (set off_policy_n_steps=1)"
             )
+        if self.off_policy_n_steps > 1 and "n_steps" in self.replay_buffer_kwargs and self.replay_buffer_class is None:
+            raise ValueError(
+                f"HMFP: off_policy_n_steps={self.off_policy_n_steps} and replay_buffer_kwargs' "
+                f"n_steps={self.replay_buffer_kwargs['n_steps']} both set the n-step target's length: give one"
+            )
         if self.replay_buffer_class is None:
             if self.off_policy_n_steps > 1:
                 replay_buffer_kwargs = {"n_steps": self.off_policy_n_steps, **self.replay_buffer_kwargs}
@@ -571,7 +576,21 @@ class HMFP(PPO):
     ) -> tuple[int, BaseCallback]:
         if reset_num_timesteps or self._last_obs is None:
             self._replay_last_obs = None  # the env is reset: the replay side starts from its first observation
+            self._end_stored_episodes()
         return super()._setup_learn(total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar)
+
+    def _end_stored_episodes(self) -> None:
+        """
+        Mark the replay buffer's newest transition of every env whose episode was still running as a time-limit
+        truncation, before the env is reset (a ``learn`` that resets, a resumed run): an n-step target
+        (``NStepReplayBuffer``) then stops there and bootstraps from its s', instead of adding the rewards of the
+        next episode's first steps. A one-step target is unchanged (a truncation still bootstraps).
+        """
+        buffer = getattr(self, "replay_buffer", None)
+        if buffer is None or (buffer.pos == 0 and not buffer.full):
+            return
+        last = (buffer.pos - 1) % buffer.buffer_size
+        buffer.timeouts[last] = np.logical_or(buffer.timeouts[last], 1 - buffer.dones[last])
 
     def _excluded_save_params(self) -> list[str]:
         # The replay side's last observation belongs to the env of this process, like PPO's ``_last_obs``.
