@@ -1,0 +1,41 @@
+# BipedalWalker-v3: walker_trust_region_batch_512_zoo_critic_n_step_3.yml (the trust region toward a target KL of
+# 0.02, batches of 512, the Q target discounted by 0.98, tau 0.02, 3-step Q targets) with half its off-policy
+# updates: 128 of 512 per 2048-step rollout (an estimated 60% of its training time). The only change. Run at 500k by:
+#   bash benchmarks/walker_stability_screen.sh trust-region-128-updates-batch-512-zoo-critic-n-step-3 0
+# Result: benchmarks/results/BipedalWalker-v3-trust-region-128-updates-batch-512-zoo-critic-n-step-3 (see
+# benchmarks/NOTES.md).
+BipedalWalker-v3: walker_trust_region_batch_512_zoo_critic.yml (the trust region toward a target KL of 0.02, 256
+# off-policy updates of batch 512 per 2048-step rollout, the Q target discounted by 0.98, tau 0.02) with 3-step Q
+# targets (off_policy_n_steps: 3, SB3's NStepReplayBuffer): each critic update carries a reward three steps back
+# instead of one, for the cost of the buffer's sampling. The only change. Run at 500k steps by:
+#   bash benchmarks/walker_stability_screen.sh trust-region-batch-512-zoo-critic-n-step-3 0
+# Result: benchmarks/results/BipedalWalker-v3-trust-region-batch-512-zoo-critic-n-step-3 (see benchmarks/NOTES.md).
+BipedalWalker-v3:
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_envs: 8
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.18
+  ent_coef: 0.0
+  learning_rate: !!float 3e-4
+  actor_learning_rate: !!float 1e-4
+  critic_learning_rate: !!float 1e-3
+  buffer_size: 300000
+  learning_starts: 10000
+  off_policy_batch_size: 512
+  n_off_policy_updates: 128
+  n_critics: 2
+  policy_delay: 2
+  target_policy_noise: 0.2
+  target_noise_clip: 0.5
+  tau: 0.02
+  off_policy_gamma: 0.98
+  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
+  off_policy_kl_coef: 10.0
+  off_policy_target_kl: 0.02
+  off_policy_n_steps: 3
