@@ -309,15 +309,10 @@ class HMFP(PPO):
                 f"HMFP: off_policy_n_steps={self.off_policy_n_steps} needs Box observations: SB3's NStepReplayBuffer "
                 "has no Dict version (set off_policy_n_steps=1)"
             )
-        if self.off_policy_n_steps > 1 and "n_steps" in self.replay_buffer_kwargs and self.replay_buffer_class is None:
-            raise ValueError(
-                f"HMFP: off_policy_n_steps={self.off_policy_n_steps} and replay_buffer_kwargs' "
-                f"n_steps={self.replay_buffer_kwargs['n_steps']} both set the n-step target's length: give one"
-            )
         if self.replay_buffer_class is None:
             if self.off_policy_n_steps > 1:
-                replay_buffer_kwargs = {"n_steps": self.off_policy_n_steps, **self.replay_buffer_kwargs}
-                self.replay_buffer_class, self.replay_buffer_kwargs = NStepReplayBuffer, replay_buffer_kwargs
+                self.replay_buffer_class = NStepReplayBuffer
+                self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_steps": self.off_policy_n_steps}
             elif isinstance(self.observation_space, spaces.Dict):
                 self.replay_buffer_class = DictReplayBuffer
             else:
@@ -755,6 +750,11 @@ def _check_hyperparameters(params: dict[str, Any]) -> None:
         fail("off_policy_n_steps", "an integer >= 1")
     if params["off_policy_n_steps"] > 1 and params["replay_buffer_class"] is not None:
         fail("off_policy_n_steps", "1 with a replay_buffer_class of one's own (give that replay_buffer_kwargs)")
+    if params["off_policy_n_steps"] > 1 and "n_steps" in (params["replay_buffer_kwargs"] or {}):
+        raise ValueError(
+            f"HMFP: off_policy_n_steps={params['off_policy_n_steps']} and replay_buffer_kwargs' "
+            f"n_steps={params['replay_buffer_kwargs']['n_steps']} both set the n-step target's length: give one"
+        )
     for name in ["n_off_policy_updates", "learning_starts", "critic_warmup_updates"]:
         if not isinstance(params[name], (int, np.integer)) or params[name] < 0:
             fail(name, "an integer >= 0")
