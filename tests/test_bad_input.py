@@ -55,6 +55,7 @@ BAD = [
     ("critic_learning_rate", -1e-3),
     ("actor_learning_rate", 0.0),
     ("n_critics", 0),
+    ("top_quantiles_to_drop_per_net", -1),
     ("policy_delay", 0),
     ("target_policy_noise", -0.1),
     ("target_noise_clip", -1.0),
@@ -78,6 +79,19 @@ def test_impossible_hyperparameter_names_itself_and_its_value(name, value):
 def test_n_critics_given_twice_differently():
     with pytest.raises(ValueError, match="n_critics is given twice"):
         HMFP("MlpPolicy", "Pendulum-v1", n_critics=2, policy_kwargs=dict(n_critics=1))
+
+
+@pytest.mark.parametrize("n_quantiles", [0, 2.5, True])
+def test_impossible_n_quantiles_is_refused(n_quantiles):
+    with pytest.raises(ValueError, match=rf"n_quantiles must be None .*got {n_quantiles!r}"):
+        HMFP("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(n_quantiles=n_quantiles))
+
+
+def test_dropping_every_quantile_is_refused():
+    with pytest.raises(
+        ValueError, match="top_quantiles_to_drop_per_net=5 would drop every one of each network's n_quantiles=5"
+    ):
+        HMFP("MlpPolicy", "Pendulum-v1", top_quantiles_to_drop_per_net=5, policy_kwargs=dict(n_quantiles=5))
 
 
 def test_schedules_are_accepted():

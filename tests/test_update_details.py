@@ -327,3 +327,56 @@ def test_averaged_policy_survives_save_and_load(tmp_path):
     plain = averaging_model()
     plain.save(tmp_path / "plain")
     assert HMFP.load(tmp_path / "plain").averaged_policy is None
+
+
+def quantile_model(**kwargs) -> HMFP:
+    """A filled model with a distributional critic: twin networks of 5 quantiles each."""
+    kwargs.setdefault("policy_kwargs", dict(n_quantiles=5, net_arch=dict(pi=[16], vf=[16], qf=[32])))
+    return filled_model(n_critics=2, **kwargs)
+
+
+def test_quantile_critic_target_pools_the_networks_quantiles_and_drops_the_highest(monkeypatch):
+    model = quantile_model(top_quantiles_to_drop_per_net=2, gamma=0.9)
+    batch = model.replay_buffer.sample(4)
+    # Network 0's quantiles 0..4, network 1's 10..14: pooled and sorted, the 2 x 2 highest (13, 14, 4, 3 -> 14, 13,
+    # 12, 11) dropped, so 0, 1, 2, 3, 4, 10 remain.
+    next_quantiles = th.stack([th.arange(5.0), th.arange(10.0, 15.0)]).expand(4, 2, 5)
+    monkeypatch.setattr(model.policy.critic_target, "forward", lambda obs, actions: next_quantiles)
+    kept = th.tensor([0.0, 1.0, 2.0, 3.0, 4.0, 10.0]).expand(4, 6)
+    target = batch.rewards + (1 - batch.dones) * 0.9 * kept
+    with th.no_grad():
+        current = model.policy.critic(batch.observations, batch.actions)
+        assert current.shape == (4, 2, 5)
+        # The quantile Huber loss of each current quantile against every kept target quantile, by hand.
+        taus = (th.arange(5.0) + 0.5) / 5
+        error = target.unsqueeze(1).unsqueeze(2) - current.unsqueeze(3)  # (batch, nets, quantiles, targets)
+        huber = th.where(error.abs() <= 1, 0.5 * error**2, error.abs() - 0.5)
+        expected = ((taus.view(1, 1, 5, 1) - (error < 0).float()).abs() * huber).mean()
+    assert model._update_critic(batch) == pytest.approx(expected.item(), rel=1e-5)
+
+
+def test_quantile_critic_actor_step_ascends_the_mean_of_every_networks_quantiles(monkeypatch):
+    model = quantile_model()
+    observations = model.replay_buffer.sample(16).observations
+    action = model.policy.critic_action(observations)
+    with th.no_grad():
+        expected = model.policy.critic(observations, action).mean().item()
+    _, actor_q, _ = model._update_actor(observations)
+    assert actor_q == pytest.approx(expected, rel=1e-5)
+    assert all(p.grad is None for p in model.policy.critic.parameters())  # the critic is only differentiated through
+
+
+def test_quantile_critic_trains_saves_and_loads(tmp_path):
+    model = quantile_model(policy_kwargs=dict(n_quantiles=5, critic_layer_norm=True, net_arch=dict(qf=[32])))
+    assert model.policy.critic.quantiles_total == 10
+    assert [m.normalized_shape for m in model.policy.critic.q_networks[0] if isinstance(m, th.nn.LayerNorm)] == [(32,)]
+    before = snapshot(model.policy.critic.parameters())
+    model.n_off_policy_updates = 2
+    model._train_off_policy()
+    assert any(not th.equal(old, new) for old, new in zip(before, model.policy.critic.parameters(), strict=True))
+    model.save(tmp_path / "model.zip")
+    loaded = HMFP.load(tmp_path / "model.zip")
+    assert loaded.policy.n_quantiles == 5 and loaded.top_quantiles_to_drop_per_net == 2
+    observations = model.replay_buffer.sample(8).observations
+    actions = th.zeros((8, 1))
+    assert th.equal(loaded.policy.critic(observations, actions), model.policy.critic(observations, actions))

@@ -10,6 +10,7 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 import torch as th
 from gymnasium import spaces
+from sb3_contrib.common.utils import quantile_huber_loss
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import DictReplayBuffer, NStepReplayBuffer, ReplayBuffer, RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ConvertCallback
@@ -128,6 +129,11 @@ class HMFP(PPO):
         ``"tanh"`` (squash; an ablation only: Q is then asked about tanh(mu) while the env executes and the
         target evaluates clip(mu), so the actor is pushed further out than Q's best action) or ``"none"``
     :param n_critics: Number of Q-networks (1: DDPG; 2: TD3's clipped double-Q)
+    :param top_quantiles_to_drop_per_net: With a distributional critic (``policy_kwargs=dict(n_quantiles=...)``,
+        TQC's critic): the Q target pools the target critic's quantiles at (s', mu_targ(s')) over every network,
+        sorts them and drops the highest ``top_quantiles_to_drop_per_net * n_critics``, which controls
+        overestimation in place of TD3's minimum over the networks (TQC, Kuznetsov et al. 2020; sb3-contrib's
+        ``TQC.train``). Default 2, TQC's. Unused with the scalar critic
     :param policy_delay: The actor and the targets are updated once every ``policy_delay`` critic updates
     :param target_policy_noise: Std of the Gaussian noise added to the target action (TD3 smoothing),
         in the [-1, 1] action scale; 0 is DDPG
@@ -201,6 +207,7 @@ class HMFP(PPO):
         off_policy_target_kl: float | None = None,
         mu_bound: str = "clip",
         n_critics: int = 1,
+        top_quantiles_to_drop_per_net: int = 2,
         policy_delay: int = 1,
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.5,
@@ -297,6 +304,7 @@ class HMFP(PPO):
         self.off_policy_target_kl = off_policy_target_kl
         self.mu_bound = mu_bound
         self.n_critics = n_critics
+        self.top_quantiles_to_drop_per_net = top_quantiles_to_drop_per_net
         self.policy_delay = policy_delay
         self.target_policy_noise = target_policy_noise
         self.target_noise_clip = target_noise_clip
@@ -342,6 +350,11 @@ class HMFP(PPO):
             n_envs=self.n_envs,
             **replay_buffer_kwargs,
         )
+        if self.policy.distributional and self.top_quantiles_to_drop_per_net >= self.policy.n_quantiles:
+            raise ValueError(
+                f"HMFP: top_quantiles_to_drop_per_net={self.top_quantiles_to_drop_per_net} would drop every one of "
+                f"each network's n_quantiles={self.policy.n_quantiles} quantiles from the Q target: give fewer"
+            )
         # Batch-norm running statistics (online, target) that every target update copies, found once as
         # SB3's TD3 does (empty for networks without batch norm); ``load`` fills these tensors in place.
         online_actor = self.policy._online_deterministic_actor()
@@ -544,14 +557,25 @@ class HMFP(PPO):
                     -self.target_noise_clip, self.target_noise_clip
                 )
                 next_actions = (next_actions + noise).clamp(-1.0, 1.0)
-            next_q = th.cat(self.policy.critic_target(batch.next_observations, next_actions), dim=1)
-            next_q, _ = th.min(next_q, dim=1, keepdim=True)
+            if self.policy.distributional:
+                # TQC: every network's quantiles pooled and sorted, the highest dropped (batch x kept quantiles).
+                next_q = self.policy.critic_target(batch.next_observations, next_actions)
+                n_kept = next_q.shape[1] * (next_q.shape[2] - self.top_quantiles_to_drop_per_net)
+                next_q, _ = th.sort(next_q.reshape(next_q.shape[0], -1))
+                next_q = next_q[:, :n_kept]
+            else:
+                next_q = th.cat(self.policy.critic_target(batch.next_observations, next_actions), dim=1)
+                next_q, _ = th.min(next_q, dim=1, keepdim=True)
             # An n-step buffer (SB3's NStepReplayBuffer) gives each sample's discount gamma^k, as TD3 reads it.
             discounts = getattr(batch, "discounts", None)
             target_q = batch.rewards + (1 - batch.dones) * (self.q_gamma if discounts is None else discounts) * next_q
-        # Step 10: minimise (Q_phi(s, a) - y)^2 for every Q-network.
         current_q = self.policy.critic(batch.observations, batch.actions)
-        critic_loss = sum(F.mse_loss(q, target_q) for q in current_q)
+        if self.policy.distributional:
+            # Each network's quantiles regressed to all kept target quantiles (TQC.train's loss).
+            critic_loss = quantile_huber_loss(current_q, target_q.unsqueeze(1), sum_over_quantiles=False)
+        else:
+            # Step 10: minimise (Q_phi(s, a) - y)^2 for every Q-network.
+            critic_loss = sum(F.mse_loss(q, target_q) for q in current_q)
         assert isinstance(critic_loss, th.Tensor)
         self.policy.critic.optimizer.zero_grad()
         critic_loss.backward()
@@ -569,7 +593,11 @@ class HMFP(PPO):
         self.policy.critic.requires_grad_(False)
         try:
             action, mean = self.policy.critic_action_and_mean(observations, self.mu_bound)
-            actor_q = self.policy.critic.q1_forward(observations, action)
+            if self.policy.distributional:
+                # TQC's actor objective: the mean of every network's quantiles.
+                actor_q = self.policy.critic(observations, action).mean(dim=(1, 2)).unsqueeze(1)
+            else:
+                actor_q = self.policy.critic.q1_forward(observations, action)
             actor_loss = -self.off_policy_actor_weight * actor_q.mean()
             kl = th.zeros(())
             if reference is not None:
@@ -805,7 +833,7 @@ def _check_hyperparameters(params: dict[str, Any]) -> None:
             f"HMFP: off_policy_n_steps={params['off_policy_n_steps']} and replay_buffer_kwargs' "
             f"n_steps={params['replay_buffer_kwargs']['n_steps']} both set the n-step target's length: give one"
         )
-    for name in ["n_off_policy_updates", "learning_starts", "critic_warmup_updates"]:
+    for name in ["n_off_policy_updates", "learning_starts", "critic_warmup_updates", "top_quantiles_to_drop_per_net"]:
         if not isinstance(params[name], (int, np.integer)) or params[name] < 0:
             fail(name, "an integer >= 0")
     if params["normalize_advantage"] and params["batch_size"] < 2:

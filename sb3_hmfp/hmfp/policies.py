@@ -5,6 +5,7 @@ from typing import Any
 
 import torch as th
 from gymnasium import spaces
+from sb3_contrib.tqc.policies import Critic as QuantileCritic
 from stable_baselines3.common.policies import (
     ActorCriticCnnPolicy,
     ActorCriticPolicy,
@@ -142,6 +143,10 @@ class HMFPPolicy(ActorCriticPolicy):
     :param critic_layer_norm: a ``LayerNorm`` after each hidden layer of the Q-networks, before its activation
         (as DroQ's and SimBa's critics; SB3's ``create_mlp(post_linear_modules=[nn.LayerNorm])``), which bounds
         the critic's features and so its overestimation; False (default): SB3's plain TD3 critic
+    :param n_quantiles: Make the critic distributional, as TQC's: each Q-network outputs this many quantiles of
+        the return (sb3-contrib's TQC ``Critic``), regressed by the quantile Huber loss to targets whose highest
+        quantiles are dropped (the algorithm's ``top_quantiles_to_drop_per_net``), and the DPG step ascends the
+        mean of every network's quantiles. None (default): one Q-value per network, the DDPG/TD3 critic
     """
 
     def __init__(
@@ -155,12 +160,16 @@ class HMFPPolicy(ActorCriticPolicy):
         n_critics: int = 1,
         critic_activation_fn: type[nn.Module] = nn.ReLU,
         critic_layer_norm: bool = False,
+        n_quantiles: int | None = None,
         **kwargs: Any,
     ):
         if not isinstance(action_space, spaces.Box):
             raise ValueError(f"HMFPPolicy needs a Box action space, got {action_space}")
         if n_critics < 1:
             raise ValueError(f"n_critics must be >= 1, got {n_critics}")
+        if n_quantiles is not None and (isinstance(n_quantiles, bool) or not isinstance(n_quantiles, int) or n_quantiles < 1):
+            raise ValueError(f"n_quantiles must be None (one Q-value per network) or an integer >= 1, got {n_quantiles!r}")
+        self.n_quantiles = n_quantiles
         self.n_critics = n_critics
         self.critic_activation_fn = critic_activation_fn
         self.critic_layer_norm = critic_layer_norm
@@ -191,12 +200,18 @@ class HMFPPolicy(ActorCriticPolicy):
             self.deterministic_actor_parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
         )
 
-    def make_critic(self) -> ContinuousCritic:
-        """Build a Q-critic with its own features extractor (as TD3 does by default)."""
+    @property
+    def distributional(self) -> bool:
+        """Whether the critic outputs quantiles (``n_quantiles``), as TQC's, rather than one Q-value per network."""
+        return self.n_quantiles is not None
+
+    def make_critic(self) -> ContinuousCritic | QuantileCritic:
+        """
+        Build a Q-critic with its own features extractor (as TD3 does by default): SB3's ``ContinuousCritic``,
+        or sb3-contrib's TQC ``Critic`` when ``n_quantiles`` is set.
+        """
         features_extractor = self.make_features_extractor()
-        critic = ContinuousCritic(
-            self.observation_space,
-            self.action_space,  # type: ignore[arg-type]
+        critic_kwargs = dict(
             net_arch=self.qf_arch,
             features_extractor=features_extractor,
             features_dim=features_extractor.features_dim,
@@ -205,11 +220,22 @@ class HMFPPolicy(ActorCriticPolicy):
             n_critics=self.n_critics,
             share_features_extractor=False,
         )
+        critic: ContinuousCritic | QuantileCritic
+        if self.n_quantiles is None:
+            critic = ContinuousCritic(self.observation_space, self.action_space, **critic_kwargs)  # type: ignore[arg-type]
+        else:
+            critic = QuantileCritic(self.observation_space, self.action_space, n_quantiles=self.n_quantiles, **critic_kwargs)  # type: ignore[arg-type]
         if self.critic_layer_norm:
             # The same Q-networks, each hidden layer followed by a LayerNorm (under the same names, qf0, qf1...).
             input_dim = features_extractor.features_dim + get_action_dim(self.action_space)
             for index in range(self.n_critics):
-                layers = create_mlp(input_dim, 1, self.qf_arch, self.critic_activation_fn, post_linear_modules=[nn.LayerNorm])
+                layers = create_mlp(
+                    input_dim,
+                    self.n_quantiles or 1,
+                    self.qf_arch,
+                    self.critic_activation_fn,
+                    post_linear_modules=[nn.LayerNorm],
+                )
                 critic.q_networks[index] = nn.Sequential(*layers)
                 critic.add_module(f"qf{index}", critic.q_networks[index])
         return critic.to(self.device)
@@ -266,6 +292,7 @@ class HMFPPolicy(ActorCriticPolicy):
                 n_critics=self.n_critics,
                 critic_activation_fn=self.critic_activation_fn,
                 critic_layer_norm=self.critic_layer_norm,
+                n_quantiles=self.n_quantiles,
             )
         )
         return data
