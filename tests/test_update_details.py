@@ -380,3 +380,24 @@ def test_quantile_critic_trains_saves_and_loads(tmp_path):
     observations = model.replay_buffer.sample(8).observations
     actions = th.zeros((8, 1))
     assert th.equal(loaded.policy.critic(observations, actions), model.policy.critic(observations, actions))
+
+
+@pytest.mark.parametrize("target_nets", [1, 2])
+def test_quantile_huber_loss_is_sb3_contribs_in_value_and_gradient(target_nets):
+    from sb3_contrib.common.utils import quantile_huber_loss as sb3_contrib_loss
+
+    from sb3_hmfp.hmfp.hmfp import quantile_huber_loss
+
+    generator = th.Generator().manual_seed(0)
+    current = (2 * th.randn(16, 2, 5, generator=generator, dtype=th.float64)).requires_grad_()
+    target = 2 * th.randn(16, target_nets, 7, generator=generator, dtype=th.float64)  # |delta| on both sides of 1
+    expected = sb3_contrib_loss(current, target, sum_over_quantiles=False)
+    (expected_grad,) = th.autograd.grad(expected, current)
+    loss = quantile_huber_loss(current, target)
+    (grad,) = th.autograd.grad(3.0 * loss, current)
+    # sb3-contrib's midpoints tau are float32 whatever the quantiles' dtype: equal to its rounding.
+    assert loss.item() == pytest.approx(expected.item(), rel=1e-7)
+    assert th.allclose(grad, 3.0 * expected_grad, rtol=1e-6, atol=1e-9)
+    assert th.equal(current, current.detach())  # computed without writing into its inputs
+    with pytest.raises(ValueError, match="must not require a gradient"):
+        quantile_huber_loss(current, target.requires_grad_())

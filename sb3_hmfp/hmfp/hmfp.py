@@ -10,7 +10,6 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from sb3_contrib.common.utils import quantile_huber_loss
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import DictReplayBuffer, NStepReplayBuffer, ReplayBuffer, RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ConvertCallback
@@ -572,7 +571,7 @@ class HMFP(PPO):
         current_q = self.policy.critic(batch.observations, batch.actions)
         if self.policy.distributional:
             # Each network's quantiles regressed to all kept target quantiles (TQC.train's loss).
-            critic_loss = quantile_huber_loss(current_q, target_q.unsqueeze(1), sum_over_quantiles=False)
+            critic_loss = quantile_huber_loss(current_q, target_q.unsqueeze(1))
         else:
             # Step 10: minimise (Q_phi(s, a) - y)^2 for every Q-network.
             critic_loss = sum(F.mse_loss(q, target_q) for q in current_q)
@@ -812,6 +811,54 @@ def polyak_update_foreach(params: Iterable[th.Tensor], target_params: Iterable[t
     if params:
         with th.no_grad():
             th._foreach_lerp_(target_params, params, tau)
+
+
+class _QuantileHuberLoss(th.autograd.Function):
+    """The quantile Huber loss and its gradient with respect to the current quantiles, from one pass (see below)."""
+
+    @staticmethod
+    def forward(ctx: Any, current_quantiles: th.Tensor, target_quantiles: th.Tensor) -> th.Tensor:
+        n_quantiles = current_quantiles.shape[-1]
+        taus = (th.arange(n_quantiles, device=current_quantiles.device, dtype=current_quantiles.dtype) + 0.5) / n_quantiles
+        # delta = current - target, (batch, nets, quantiles, targets); each temporary is reused in place.
+        delta = current_quantiles.unsqueeze(-1) - target_quantiles.unsqueeze(-2)
+        n_pairs = delta.numel()
+        clipped = delta.clamp(-1.0, 1.0)  # the Huber loss's derivative
+        # |tau - 1{target - current < 0}|: 1 - tau where the current quantile is above the target.
+        weight = th.where(delta > 0, (1 - taus).unsqueeze(-1), taus.unsqueeze(-1))
+        loss = delta.sub_(clipped, alpha=0.5).mul_(clipped).mul_(weight).sum() / n_pairs  # Huber: c (delta - c / 2)
+        ctx.save_for_backward(clipped.mul_(weight).sum(dim=-1).div_(n_pairs))
+        return loss
+
+    @staticmethod
+    @th.autograd.function.once_differentiable
+    def backward(ctx: Any, grad_output: th.Tensor) -> tuple[th.Tensor, None]:
+        (grad,) = ctx.saved_tensors
+        return grad_output * grad, None
+
+
+def quantile_huber_loss(current_quantiles: th.Tensor, target_quantiles: th.Tensor) -> th.Tensor:
+    """
+    sb3-contrib's ``quantile_huber_loss(current_quantiles, target_quantiles, sum_over_quantiles=False)`` (TQC's critic
+    loss: the mean over every pair of a current and a target quantile of ``|tau - 1{target < current}| *
+    huber(target - current)``, with the quantile midpoints ``tau``), the same value and gradient up to float rounding,
+    computed in one pass that writes each pairwise temporary in place and gives the gradient from the forward pass:
+    ~4× faster on the walker's shapes on one Intel Xeon thread (``benchmarks/NOTES.md``), where the pairwise tensor
+    (batch × nets × quantiles × kept targets, 589k numbers at batch 256) made the loss several times the cost of the
+    critic's networks. Only the current quantiles get a gradient; the targets are constants.
+
+    :param current_quantiles: (batch, nets, quantiles)
+    :param target_quantiles: (batch, 1, targets) or (batch, nets, targets), without gradient
+    :return: the scalar loss
+    """
+    if target_quantiles.requires_grad:
+        raise ValueError("quantile_huber_loss: the target quantiles must not require a gradient (they are constants)")
+    if current_quantiles.ndim != 3 or target_quantiles.ndim != 3:
+        raise ValueError(
+            f"quantile_huber_loss: needs (batch, nets, quantiles) and (batch, 1 or nets, targets), got shapes "
+            f"{tuple(current_quantiles.shape)} and {tuple(target_quantiles.shape)}"
+        )
+    return _QuantileHuberLoss.apply(current_quantiles, target_quantiles)
 
 
 def _check_hyperparameters(params: dict[str, Any]) -> None:
