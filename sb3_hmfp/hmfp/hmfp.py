@@ -843,9 +843,9 @@ def quantile_huber_loss(current_quantiles: th.Tensor, target_quantiles: th.Tenso
     loss: the mean over every pair of a current and a target quantile of ``|tau - 1{target < current}| *
     huber(target - current)``, with the quantile midpoints ``tau``), the same value and gradient up to float rounding,
     computed in one pass that writes each pairwise temporary in place and gives the gradient from the forward pass:
-    ~4× faster on the walker's shapes on one Intel Xeon thread (``benchmarks/NOTES.md``), where the pairwise tensor
-    (batch × nets × quantiles × kept targets, 589k numbers at batch 256) made the loss several times the cost of the
-    critic's networks. Only the current quantiles get a gradient; the targets are constants.
+    ~3.7× faster at the Hardcore screen's shapes (batch 256, 2 networks × 25 quantiles, 46 kept targets: a pairwise
+    tensor of 589k numbers, which made sb3-contrib's loss several times the cost of the critic's networks) on one
+    Intel Xeon thread (``benchmarks/NOTES.md``). Only the current quantiles get a gradient; the targets are constants.
 
     :param current_quantiles: (batch, nets, quantiles)
     :param target_quantiles: (batch, 1, targets) or (batch, nets, targets), without gradient
