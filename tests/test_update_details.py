@@ -338,8 +338,8 @@ def quantile_model(**kwargs) -> HMFP:
 def test_quantile_critic_target_pools_the_networks_quantiles_and_drops_the_highest(monkeypatch):
     model = quantile_model(top_quantiles_to_drop_per_net=2, gamma=0.9)
     batch = model.replay_buffer.sample(4)
-    # Network 0's quantiles 0..4, network 1's 10..14: pooled and sorted, the 2 x 2 highest (13, 14, 4, 3 -> 14, 13,
-    # 12, 11) dropped, so 0, 1, 2, 3, 4, 10 remain.
+    # Network 0's quantiles 0..4, network 1's 10..14: pooled and sorted, the 2 x 2 = 4 highest of the pool (11, 12,
+    # 13, 14) are dropped, so 0, 1, 2, 3, 4, 10 remain.
     next_quantiles = th.stack([th.arange(5.0), th.arange(10.0, 15.0)]).expand(4, 2, 5)
     monkeypatch.setattr(model.policy.critic_target, "forward", lambda obs, actions: next_quantiles)
     kept = th.tensor([0.0, 1.0, 2.0, 3.0, 4.0, 10.0]).expand(4, 6)
@@ -393,11 +393,12 @@ def test_quantile_huber_loss_is_sb3_contribs_in_value_and_gradient(target_nets):
     target = 2 * th.randn(16, target_nets, 7, generator=generator, dtype=th.float64)  # |delta| on both sides of 1
     expected = sb3_contrib_loss(current, target, sum_over_quantiles=False)
     (expected_grad,) = th.autograd.grad(expected, current)
+    inputs = current.detach().clone(), target.clone()
     loss = quantile_huber_loss(current, target)
     (grad,) = th.autograd.grad(3.0 * loss, current)
     # sb3-contrib's midpoints tau are float32 whatever the quantiles' dtype: equal to its rounding.
     assert loss.item() == pytest.approx(expected.item(), rel=1e-7)
     assert th.allclose(grad, 3.0 * expected_grad, rtol=1e-6, atol=1e-9)
-    assert th.equal(current, current.detach())  # computed without writing into its inputs
+    assert th.equal(current, inputs[0]) and th.equal(target, inputs[1])  # computed without writing into its inputs
     with pytest.raises(ValueError, match="must not require a gradient"):
         quantile_huber_loss(current, target.requires_grad_())
