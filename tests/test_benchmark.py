@@ -75,7 +75,7 @@ def test_tiny_benchmark_writes_results_table_and_figures(tiny_benchmark):
     machine = meta["commands"][0]["machine"]
     assert machine["cores"] and machine["versions"]["stable-baselines3"] and "--n-jobs 2" in meta["commands"][0]["command"]
     assert machine["speed"]["env_steps_per_second"] > 0 and machine["speed"]["updates_per_second"] > 0
-    assert "walker env steps/s" in report and "Machines of different speeds" not in report
+    assert "walker env steps/s" in report and "Speeds measured apart" not in report
     ppo = json.loads((tiny_benchmark / "ppo_seed0" / "result.json").read_text())
     hmfp = json.loads((tiny_benchmark / "hmfp_seed0" / "result.json").read_text())
     assert ppo["critic_loss_key"] == "train/value_loss" and hmfp["critic_loss_key"] == "train/critic_loss"
@@ -476,13 +476,17 @@ def test_report_says_when_a_folders_runs_come_from_machines_of_different_speeds(
     from sb3_hmfp.benchmark.report import SPEED_TOLERANCE, machine_lines
 
     same = "\n".join(machine_lines(_meta_with_speeds(1000.0, 1450.0)))
-    assert SPEED_TOLERANCE == 1.5 and "Machines of different speeds" not in same and "1,450 walker env steps/s" in same
+    assert SPEED_TOLERANCE == 1.5 and "Speeds measured apart" not in same and "1,450 walker env steps/s" in same
     different = "\n".join(machine_lines(_meta_with_speeds(1000.0, 300.0)))
-    assert "Machines of different speeds" in different and "300 to 1,000 env steps/s" in different
+    assert "Speeds measured apart" in different and "300 to 1,000 env steps/s" in different
     # Commands from before the benchmark measured speed are named, since nothing says their machine was the same.
     older = "\n".join(machine_lines(_meta_with_speeds(None, 1000.0)))
-    assert "not measured for the commands of day 0" in older and "Machines of different speeds" not in older
+    assert "not measured for the commands of day 0" in older and "Speeds measured apart" not in older
     assert "not measured" not in "\n".join(machine_lines(_meta_with_speeds(None, None)))
+    assert "; commit abc." in same
+    installed = _meta_with_speeds(1000.0)
+    installed["commands"][0]["machine"]["commit"] = ""
+    assert "; an installed package, not a git checkout." in "\n".join(machine_lines(installed))
 
 
 def test_report_on_a_folder_that_is_no_benchmark(tmp_path):
@@ -878,3 +882,30 @@ def test_two_commands_started_together_into_one_folder_both_enter_its_meta(tmp_p
     meta = json.loads((folder / "meta.json").read_text())
     assert sorted(entry["command"] for entry in meta["commands"]) == ["command for seed 1", "command for seed 2"]
     assert meta["runs"] == ["hmfp_seed1", "hmfp_seed2"]
+
+
+def _git(root, *args):
+    subprocess.run(["git", *args], cwd=root, check=True, capture_output=True)
+
+
+def test_git_state_leaves_result_folders_out_of_uncommitted_changes(tmp_path):
+    # A benchmark writes into its committed result folder as it runs: that is not a change of the code it ran.
+    from sb3_hmfp.benchmark import suite
+
+    _git(tmp_path, "init", "-q")
+    (tmp_path / "sb3_hmfp").mkdir()
+    (tmp_path / "sb3_hmfp" / "algo.py").write_text("x = 1\n")
+    (tmp_path / "benchmarks" / "results" / "walker").mkdir(parents=True)
+    (tmp_path / "benchmarks" / "results" / "walker" / "curve.csv").write_text("timesteps\n")
+    _git(tmp_path, "add", "-A")
+    _git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=tmp_path, capture_output=True, text=True).stdout.strip()
+    assert suite.git_state(tmp_path) == (head, False)
+    (tmp_path / "benchmarks" / "results" / "walker" / "curve.csv").write_text("timesteps\n1000\n")
+    (tmp_path / "untracked.txt").write_text("scratch\n")
+    assert suite.git_state(tmp_path) == (head, False)
+    (tmp_path / "sb3_hmfp" / "algo.py").write_text("x = 2\n")
+    assert suite.git_state(tmp_path) == (head, True)
+    # An installed copy below the checkout's top (a wheel in a venv inside a clone) is not that commit's code.
+    assert suite.git_state(tmp_path / "sb3_hmfp") == ("", False)
+    assert suite.git_state(tmp_path.parent / "not-a-repository-here") == ("", False)

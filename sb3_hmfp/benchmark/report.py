@@ -9,8 +9,9 @@ import numpy as np
 from sb3_hmfp.benchmark.runner import read_state
 
 #: How far apart (max / min) the machine speeds of a folder's commands may be before the report says that its
-#: wall-clock figures come from machines of different speeds: above the probe's spread on one loaded machine
-#: (up to 1.3x for its updates), below the 2.8x between two machines of one CPU model name.
+#: wall-clock figures may not compare across commands: below the 2.8x between two machines of one CPU model name.
+#: The probe runs beside the runs already going, so one loaded 2-core machine spread over 1.0k-2.5k env steps/s
+#: and 140-300 updates/s across 31 commands: the report cannot tell another machine from other load, and says so.
 SPEED_TOLERANCE = 1.5
 
 ALGO_ORDER = ("hmfp", "ppo", "ddpg", "td3", "sac", "tqc", "crossq")
@@ -518,9 +519,9 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
 
 def machine_lines(meta: dict) -> list[str]:
     """
-    The report's machine paragraph: the last command's machine, and, where the folder's commands ran on machines
-    whose measured speeds (``machine.speed``, see :func:`sb3_hmfp.benchmark.suite.machine_speed`) differ by more than
-    :data:`SPEED_TOLERANCE`, a warning that its minutes and env steps/s do not compare across those commands.
+    The report's machine paragraph: the last command's machine, and, where the machine speeds measured by the
+    folder's commands (``machine.speed``, see :func:`sb3_hmfp.benchmark.suite.machine_speed`) differ by more than
+    :data:`SPEED_TOLERANCE`, a warning that its minutes and env steps/s may not compare across those commands.
     """
     machine = meta["commands"][-1]["machine"]
     speed = machine.get("speed")
@@ -533,7 +534,12 @@ def machine_lines(meta: dict) -> list[str]:
             if speed
             else ""
         )
-        + f"; commit {machine['commit'][:10]}{' (with uncommitted changes)' if machine['uncommitted_changes'] else ''}.  ",
+        + (
+            f"; commit {machine['commit'][:10]}{' (with uncommitted changes)' if machine['uncommitted_changes'] else ''}"
+            if machine["commit"]
+            else "; an installed package, not a git checkout"
+        )
+        + ".  ",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v) + ".",
     ]
     speeds = [(entry["date"], entry["machine"].get("speed")) for entry in meta["commands"]]
@@ -544,9 +550,10 @@ def machine_lines(meta: dict) -> list[str]:
         if values and max(values) > SPEED_TOLERANCE * min(values):
             lines += [
                 "",
-                f"**Machines of different speeds:** this folder's commands ran on machines measured at "
-                f"{min(values):,.0f} to {max(values):,.0f} {what}, more than {SPEED_TOLERANCE:g}× apart, so its "
-                "minutes and env steps/s compare only between runs made on one of them.",
+                f"**Speeds measured apart:** this folder's commands measured the CPU at {min(values):,.0f} to "
+                f"{max(values):,.0f} {what}, more than {SPEED_TOLERANCE:g}× apart: another machine, or this one "
+                "under other load (the probe runs beside the runs already going). Its minutes and env steps/s "
+                "compare only between runs made side by side on one machine.",
             ]
             break
     if measured and unmeasured:

@@ -89,6 +89,32 @@ def machine_speed(env_steps: int = 200, updates: int = 20, repeats: int = 5) -> 
     }
 
 
+def git_state(root: pathlib.Path) -> tuple[str, bool]:
+    """
+    The commit checked out at ``root`` and whether its tracked files differ from it, result folders
+    (``benchmarks/results/``) left out: a benchmark writes into its own committed folder as it runs and resumes, which
+    changes no code. Unless ``root`` is the top of a git checkout (an installed wheel, even one in a virtual
+    environment inside some clone, is not that commit's code), ``("", False)``.
+
+    :param root: the repository root
+    :return: the commit's hash and whether tracked code or configs are changed
+    """
+    try:
+        top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=root, capture_output=True, text=True).stdout
+        if not top.strip() or pathlib.Path(top.strip()).resolve() != pathlib.Path(root).resolve():
+            return "", False
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
+        changes = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)benchmarks/results"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+        ).stdout
+    except OSError:
+        return "", False
+    return commit, bool(commit and changes.strip())
+
+
 def machine_info() -> dict:
     """CPU model, cores, torch threads, the CPU's measured speed (:func:`machine_speed`), library versions and the
     git commit."""
@@ -106,16 +132,7 @@ def machine_info() -> dict:
             versions[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
             versions[package] = None
-    root = pathlib.Path(__file__).resolve().parents[2]
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
-        dirty = bool(
-            subprocess.run(
-                ["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True, text=True
-            ).stdout.strip()
-        )
-    except OSError:
-        commit, dirty = "", False
+    commit, dirty = git_state(pathlib.Path(__file__).resolve().parents[2])
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
