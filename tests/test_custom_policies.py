@@ -231,3 +231,20 @@ def test_from_ppo_with_an_averaged_policy_acts_as_ppo_until_it_trains_then_avera
     model.learn(64 * 2, reset_num_timesteps=False)  # one rollout: the average starts as the policy after it
     for averaged, online in zip(model.averaged_policy.parameters(), model.policy.parameters(), strict=True):
         assert th.equal(averaged, online)
+
+
+def test_from_ppo_adds_the_policy_kwargs_given_to_ppos():
+    from stable_baselines3.common.env_util import make_vec_env
+
+    env = make_vec_env("Pendulum-v1", n_envs=2, seed=0)
+    ppo = PPO("MlpPolicy", env, n_steps=64, batch_size=32, policy_kwargs=dict(net_arch=[32, 32]), seed=0)
+    # TQC's critic for the new off-policy half; the actor and value networks keep PPO's architecture and weights.
+    model = HMFP.from_ppo(ppo, policy_kwargs=dict(n_quantiles=5), **SMALL)
+    assert model.policy.distributional and model.policy.critic.quantiles_total == 5  # one Q-network by default
+    observations = th.as_tensor(np.stack([ppo.observation_space.sample() for _ in range(8)]))
+    with th.no_grad():
+        assert th.equal(model.policy.predict_values(observations), ppo.policy.predict_values(observations))
+    model.learn(256, reset_num_timesteps=False)
+    assert model._n_off_policy_updates > 0
+    with pytest.raises(ValueError, match=r"do not fit HMFP's policy \(\d+ of another shape, first .*PPO's \(32, 3\)"):
+        HMFP.from_ppo(ppo, policy_kwargs=dict(net_arch=[64, 64]))

@@ -726,7 +726,8 @@ class HMFP(PPO):
             PPO model trained with normalisation and loaded from a path
         :param device: device of the HMFP model
         :param hmfp_kwargs: HMFP's own hyperparameters (``n_off_policy_updates``, ``critic_learning_rate``...),
-            and any PPO hyperparameter to change
+            and any PPO hyperparameter to change; a ``policy_kwargs`` given here is added to the PPO model's (e.g.
+            ``dict(n_quantiles=25)`` for TQC's critic), whose actor and value architecture the weights need
         :return: the HMFP model; ``learn(..., reset_num_timesteps=False)`` continues PPO's step count
         """
         from stable_baselines3.common.vec_env import VecNormalize
@@ -745,6 +746,7 @@ class HMFP(PPO):
         policy_kwargs = dict(ppo.policy_kwargs)
         # Same architecture as PPO's, so that its weights fit: one features extractor if PPO shared one.
         policy_kwargs.setdefault("share_features_extractor", ppo.policy.share_features_extractor)
+        policy_kwargs.update(hmfp_kwargs.pop("policy_kwargs", None) or {})
         kwargs["policy_kwargs"] = policy_kwargs
         kwargs.update(hmfp_kwargs)
         if env is not None:
@@ -753,6 +755,17 @@ class HMFP(PPO):
             model = cls(type(ppo.policy), None, device=device, _init_setup_model=False, **kwargs)  # type: ignore[arg-type]
             model.observation_space, model.action_space, model.n_envs = ppo.observation_space, ppo.action_space, ppo.n_envs
             model._setup_model()
+        own = model.policy.state_dict()
+        resized = [
+            f"{key}: PPO's {tuple(value.shape)}, HMFP's {tuple(own[key].shape)}"
+            for key, value in ppo.policy.state_dict().items()
+            if key in own and value.shape != own[key].shape
+        ]
+        if resized:  # e.g. a policy_kwargs whose net_arch is not PPO's
+            raise ValueError(
+                f"from_ppo: the PPO policy's weights do not fit HMFP's policy ({len(resized)} of another shape, "
+                f"first {resized[0]}); keep PPO's net_arch for the actor and value networks"
+            )
         missing, unexpected = model.policy.load_state_dict(ppo.policy.state_dict(), strict=False)
         if unexpected or any(not key.startswith(("critic", "actor_target")) for key in missing):
             raise ValueError(
