@@ -486,7 +486,7 @@ def test_report_says_when_a_folders_runs_come_from_machines_of_different_speeds(
     assert "; commit abc." in same
     installed = _meta_with_speeds(1000.0)
     installed["commands"][0]["machine"]["commit"] = ""
-    assert "; an installed package, not a git checkout." in "\n".join(machine_lines(installed))
+    assert "; no git commit recorded (not a git checkout, or git unavailable)." in "\n".join(machine_lines(installed))
 
 
 def test_report_on_a_folder_that_is_no_benchmark(tmp_path):
@@ -898,7 +898,8 @@ def test_git_state_leaves_result_folders_out_of_uncommitted_changes(tmp_path):
     (tmp_path / "benchmarks" / "results" / "walker").mkdir(parents=True)
     (tmp_path / "benchmarks" / "results" / "walker" / "curve.csv").write_text("timesteps\n")
     _git(tmp_path, "add", "-A")
-    _git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    assert suite.git_state(tmp_path) == ("", False)  # no commit yet
+    _git(tmp_path, "-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false", "commit", "-qm", "init")
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=tmp_path, capture_output=True, text=True).stdout.strip()
     assert suite.git_state(tmp_path) == (head, False)
     (tmp_path / "benchmarks" / "results" / "walker" / "curve.csv").write_text("timesteps\n1000\n")
@@ -908,4 +909,7 @@ def test_git_state_leaves_result_folders_out_of_uncommitted_changes(tmp_path):
     assert suite.git_state(tmp_path) == (head, True)
     # An installed copy below the checkout's top (a wheel in a venv inside a clone) is not that commit's code.
     assert suite.git_state(tmp_path / "sb3_hmfp") == ("", False)
-    assert suite.git_state(tmp_path.parent / "not-a-repository-here") == ("", False)
+    outside = tmp_path.parent / f"{tmp_path.name}-outside"  # a folder in no git checkout
+    outside.mkdir()
+    assert suite.git_state(outside) == ("", False)
+    assert suite.git_state(tmp_path.parent / "no-such-folder") == ("", False)

@@ -155,3 +155,23 @@ def test_check_readable_names_the_file_that_is_wrong(tmp_path):
     (tmp_path / "model.zip").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="model.zip is not a model zip"):
         checkpoints.check_readable(tmp_path / "model.zip")
+
+
+@pytest.mark.parametrize("recorded", ["finished at a smaller budget", "unfinished"])
+def test_benchmark_refuses_to_extend_results_that_came_without_their_checkpoint(finished_benchmark, tmp_path, recorded):
+    # A result folder as git holds it (a fresh clone, another machine): results, no git-ignored checkpoint.
+    folder = tmp_path / "bench"
+    shutil.copytree(finished_benchmark, folder)
+    run = folder / "hmfp_seed0"
+    shutil.rmtree(run / "checkpoint")
+    if recorded == "unfinished":
+        (run / "result.json").unlink()
+    curve, meta = (run / "curve.csv").read_text(), (folder / "meta.json").read_text()
+    budget = TINY_RUN.index("--n-timesteps") + 1
+    longer = [*TINY_RUN[:budget], "2048", *TINY_RUN[budget + 1 :]]
+    with pytest.raises(SystemExit, match=r"hmfp_seed0 holds results \(.*curve.csv.*\) but no checkpoint to go on from"):
+        benchmark_main([*longer, "--output", str(folder)])
+    assert (run / "curve.csv").read_text() == curve and (folder / "meta.json").read_text() == meta  # nothing overwritten
+    if recorded == "finished at a smaller budget":  # at its own budget it is finished: nothing to run, the report
+        benchmark_main([*TINY_RUN, "--output", str(folder)])
+        assert (run / "curve.csv").read_text() == curve

@@ -239,8 +239,9 @@ def test_from_ppo_adds_the_policy_kwargs_given_to_ppos():
     env = make_vec_env("Pendulum-v1", n_envs=2, seed=0)
     ppo = PPO("MlpPolicy", env, n_steps=64, batch_size=32, policy_kwargs=dict(net_arch=[32, 32]), seed=0)
     # TQC's critic for the new off-policy half; the actor and value networks keep PPO's architecture and weights.
-    model = HMFP.from_ppo(ppo, policy_kwargs=dict(n_quantiles=5), **SMALL)
+    model = HMFP.from_ppo(ppo, policy_kwargs=dict(n_quantiles=5, net_arch=dict(qf=[16])), **SMALL)
     assert model.policy.distributional and model.policy.critic.quantiles_total == 5  # one Q-network by default
+    assert [layer.out_features for layer in model.policy.critic.q_networks[0] if isinstance(layer, th.nn.Linear)] == [16, 5]
     observations = th.as_tensor(np.stack([ppo.observation_space.sample() for _ in range(8)]))
     with th.no_grad():
         assert th.equal(model.policy.predict_values(observations), ppo.policy.predict_values(observations))
@@ -248,3 +249,5 @@ def test_from_ppo_adds_the_policy_kwargs_given_to_ppos():
     assert model._n_off_policy_updates > 0
     with pytest.raises(ValueError, match=r"do not fit HMFP's policy \(\d+ of another shape, first .*PPO's \(32, 3\)"):
         HMFP.from_ppo(ppo, policy_kwargs=dict(net_arch=[64, 64]))
+    with pytest.raises(ValueError, match=r"do not fit HMFP's policy .* a net_arch or env whose spaces are not PPO's"):
+        HMFP.from_ppo(ppo, env=make_vec_env("MountainCarContinuous-v0", n_envs=2, seed=0))

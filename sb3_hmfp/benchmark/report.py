@@ -537,7 +537,7 @@ def machine_lines(meta: dict) -> list[str]:
         + (
             f"; commit {machine['commit'][:10]}{' (with uncommitted changes)' if machine['uncommitted_changes'] else ''}"
             if machine["commit"]
-            else "; an installed package, not a git checkout"
+            else "; no git commit recorded (not a git checkout, or git unavailable)"
         )
         + ".  ",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v) + ".",

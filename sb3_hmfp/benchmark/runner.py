@@ -31,6 +31,7 @@ import numpy as np
 
 from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
 from sb3_hmfp.checkpoints import Checkpoint, fsync_path, newest_complete, write_json_atomically
+from sb3_hmfp.checks import UsageError
 from sb3_hmfp.config import evaluation_seed
 
 #: First-evaluation thresholds for time-to-threshold ("solved" levels; Pendulum's is a common target).
@@ -186,6 +187,33 @@ def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
         current.rename(old)
     tmp.rename(current)
     shutil.rmtree(old, ignore_errors=True)
+
+
+def check_resumable(folder: pathlib.Path, specs: list) -> None:
+    """
+    Refuse, before anything runs, a run whose folder records results (``result.json``, ``curve.csv``,
+    ``episodes.csv``) that this budget goes beyond, with no checkpoint to go on from: a result folder committed
+    without its git-ignored checkpoints, on another machine or a fresh clone. Started from 0 instead, the run would
+    overwrite the results it was meant to extend.
+
+    :param folder: the benchmark folder
+    :param specs: the runs about to start
+    :raises UsageError: naming the first such run
+    """
+    for spec in specs:
+        run_dir = folder / spec.name
+        recorded = [name for name in ("result.json", "curve.csv", "episodes.csv") if (run_dir / name).exists()]
+        if not recorded:
+            continue
+        if (run_dir / "result.json").exists() and is_finished(json.loads((run_dir / "result.json").read_text()), spec):
+            continue
+        if any((run_dir / name / "state.json").exists() for name in ("checkpoint", "checkpoint.old")):
+            continue
+        raise UsageError(
+            f"{run_dir} holds results ({', '.join(recorded)}) but no checkpoint to go on from (checkpoints are "
+            "git-ignored and stay on the machine that ran it): resume it there, or move the folder away to run it "
+            "again from the start"
+        )
 
 
 def restore_folders(run_dir: pathlib.Path) -> None:

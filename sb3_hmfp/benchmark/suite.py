@@ -17,7 +17,7 @@ import time
 from collections.abc import Iterator
 from importlib import metadata
 
-from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, is_finished, run
+from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, check_resumable, is_finished, run
 from sb3_hmfp.checkpoints import write_json_atomically
 from sb3_hmfp.checks import UsageError, check_distinct, check_env, check_positive
 from sb3_hmfp.zoo.cli import check_algo, check_config_entry, config_path
@@ -91,28 +91,30 @@ def machine_speed(env_steps: int = 200, updates: int = 20, repeats: int = 5) -> 
 
 def git_state(root: pathlib.Path) -> tuple[str, bool]:
     """
-    The commit checked out at ``root`` and whether its tracked files differ from it, result folders
-    (``benchmarks/results/``) left out: a benchmark writes into its own committed folder as it runs and resumes, which
-    changes no code. Unless ``root`` is the top of a git checkout (an installed wheel, even one in a virtual
-    environment inside some clone, is not that commit's code), ``("", False)``.
+    The commit checked out at ``root`` and whether tracked files outside the result folders
+    (``benchmarks/results/``) differ from it: a benchmark writes into its own committed folder as it runs and
+    resumes, which changes no code. Unless ``root`` is the top of a git checkout (an installed wheel, even one in a
+    virtual environment inside some clone, is not that commit's code) and git answers, ``("", False)``; a checkout
+    whose changes git cannot list counts as changed.
 
     :param root: the repository root
-    :return: the commit's hash and whether tracked code or configs are changed
+    :return: the commit's hash and whether tracked files outside ``benchmarks/results/`` are changed
     """
+
+    def git(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
+
     try:
-        top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=root, capture_output=True, text=True).stdout
-        if not top.strip() or pathlib.Path(top.strip()).resolve() != pathlib.Path(root).resolve():
+        top = git("rev-parse", "--show-toplevel")
+        if top.returncode != 0 or not os.path.samefile(top.stdout.strip(), root):
             return "", False
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
-        changes = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)benchmarks/results"],
-            cwd=root,
-            capture_output=True,
-            text=True,
-        ).stdout
-    except OSError:
+        commit = git("rev-parse", "--verify", "HEAD")
+        if commit.returncode != 0:  # a repository without commits
+            return "", False
+        status = git("status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)benchmarks/results")
+    except OSError:  # no git, or no such folder
         return "", False
-    return commit, bool(commit and changes.strip())
+    return commit.stdout.strip(), status.returncode != 0 or bool(status.stdout.strip())
 
 
 def machine_info() -> dict:
@@ -337,6 +339,7 @@ def run_suite(
     :return: the runs' results
     """
     folder = pathlib.Path(folder)
+    check_resumable(folder, specs)
     check_folder(folder, specs, command or " ".join(sys.argv))
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=n_jobs)
     try:

@@ -727,7 +727,8 @@ class HMFP(PPO):
         :param device: device of the HMFP model
         :param hmfp_kwargs: HMFP's own hyperparameters (``n_off_policy_updates``, ``critic_learning_rate``...),
             and any PPO hyperparameter to change; a ``policy_kwargs`` given here is added to the PPO model's (e.g.
-            ``dict(n_quantiles=25)`` for TQC's critic), whose actor and value architecture the weights need
+            ``dict(n_quantiles=25)`` for TQC's critic, or ``dict(net_arch=dict(qf=[400, 300]))`` for the critic's
+            layers: a ``net_arch`` dict without ``pi`` or ``vf`` keeps PPO's, whose weights need them)
         :return: the HMFP model; ``learn(..., reset_num_timesteps=False)`` continues PPO's step count
         """
         from stable_baselines3.common.vec_env import VecNormalize
@@ -746,7 +747,14 @@ class HMFP(PPO):
         policy_kwargs = dict(ppo.policy_kwargs)
         # Same architecture as PPO's, so that its weights fit: one features extractor if PPO shared one.
         policy_kwargs.setdefault("share_features_extractor", ppo.policy.share_features_extractor)
-        policy_kwargs.update(hmfp_kwargs.pop("policy_kwargs", None) or {})
+        given = dict(hmfp_kwargs.pop("policy_kwargs", None) or {})
+        if isinstance(given.get("net_arch"), dict):  # e.g. dict(qf=[400, 300]): PPO's actor and value networks kept
+            own_arch = ppo.policy.net_arch
+            given["net_arch"] = {
+                **(own_arch if isinstance(own_arch, dict) else dict(pi=own_arch, vf=own_arch)),
+                **given["net_arch"],
+            }
+        policy_kwargs.update(given)
         kwargs["policy_kwargs"] = policy_kwargs
         kwargs.update(hmfp_kwargs)
         if env is not None:
@@ -764,7 +772,7 @@ class HMFP(PPO):
         if resized:  # e.g. a policy_kwargs whose net_arch is not PPO's
             raise ValueError(
                 f"from_ppo: the PPO policy's weights do not fit HMFP's policy ({len(resized)} of another shape, "
-                f"first {resized[0]}); keep PPO's net_arch for the actor and value networks"
+                f"first {resized[0]}): a net_arch or env whose spaces are not PPO's"
             )
         missing, unexpected = model.policy.load_state_dict(ppo.policy.state_dict(), strict=False)
         if unexpected or any(not key.startswith(("critic", "actor_target")) for key in missing):
