@@ -79,6 +79,14 @@ def test_impossible_hyperparameter_names_itself_and_its_value(name, value):
 def test_n_critics_given_twice_differently():
     with pytest.raises(ValueError, match="n_critics is given twice"):
         HMFP("MlpPolicy", "Pendulum-v1", n_critics=2, policy_kwargs=dict(n_critics=1))
+    with pytest.raises(ValueError, match="n_critics is given twice"):
+        HMFP("MlpPolicy", "Pendulum-v1", n_critics=1, policy_kwargs=dict(n_critics=2))
+    # Given once, in policy_kwargs as SB3's TD3 and sb3-contrib's TQC take it: that is the number of Q-networks.
+    model = HMFP("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(n_critics=2))
+    assert model.n_critics == 2 and len(model.policy.critic.q_networks) == 2
+    assert HMFP("MlpPolicy", "Pendulum-v1").n_critics == 1
+    with pytest.raises(ValueError, match="n_critics must be an integer >= 1, got n_critics=0"):
+        HMFP("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(n_critics=0))
 
 
 @pytest.mark.parametrize("n_quantiles", [0, 2.5, True])

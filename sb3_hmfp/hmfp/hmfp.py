@@ -127,7 +127,8 @@ class HMFP(PPO):
         (clamp; the gradient passes except where it would push an out-of-bounds mean further out),
         ``"tanh"`` (squash; an ablation only: Q is then asked about tanh(mu) while the env executes and the
         target evaluates clip(mu), so the actor is pushed further out than Q's best action) or ``"none"``
-    :param n_critics: Number of Q-networks (1: DDPG; 2: TD3's clipped double-Q)
+    :param n_critics: Number of Q-networks (1: DDPG; 2: TD3's clipped double-Q). None: ``policy_kwargs``'
+        ``n_critics`` where it is given (where SB3's TD3 and sb3-contrib's TQC take it), else 1
     :param top_quantiles_to_drop_per_net: With a distributional critic (``policy_kwargs=dict(n_quantiles=...)``,
         TQC's critic): the Q target pools the target critic's quantiles at (s', mu_targ(s')) over every network,
         sorts them and drops the highest ``top_quantiles_to_drop_per_net * n_critics``, which controls
@@ -205,7 +206,7 @@ class HMFP(PPO):
         off_policy_kl_coef: float = 0.0,
         off_policy_target_kl: float | None = None,
         mu_bound: str = "clip",
-        n_critics: int = 1,
+        n_critics: int | None = None,
         top_quantiles_to_drop_per_net: int = 2,
         policy_delay: int = 1,
         target_policy_noise: float = 0.0,
@@ -222,6 +223,8 @@ class HMFP(PPO):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ):
+        if n_critics is None:
+            n_critics = (policy_kwargs or {}).get("n_critics", 1)
         _check_hyperparameters(locals())
         if not isinstance(policy, str):
             policy = hmfp_policy_class(policy)  # a PPO user's own ActorCriticPolicy gets HMFP's critic part
