@@ -577,6 +577,25 @@ def test_worker_with_another_protocol_than_the_study_is_refused(tmp_path):
     assert not (tmp_path / "b" / "hmfp_seed0").exists()
 
 
+def test_a_database_study_retries_stale_trials_through_optunas_current_api(tmp_path):
+    # Optuna 4.9 deprecated RetryFailedTrialCallback (it goes in 6.0): the storage must not need it where the new
+    # name exists, or a sweep or distributed benchmark breaks on Optuna 6.
+    import warnings
+
+    from sb3_hmfp.benchmark.distributed import open_study
+    from sb3_hmfp.benchmark.suite import make_specs
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FutureWarning)
+        specs = make_specs("Pendulum-v1", ["hmfp"], [0], 2048, 1024, 1, 2, None)
+        study = open_study(f"sqlite:///{tmp_path / 'study.db'}", "bench", specs)
+    storage = study._storage
+    storage = getattr(storage, "_backend", storage)  # Optuna wraps an RDB storage in a cache
+    retry = getattr(storage, "heartbeat_stale_trial_callback", None) or storage.failed_trial_callback
+    assert retry is not None and retry._max_retry == 3
+    assert [trial.state for trial in study.trials] == [optuna.trial.TrialState.WAITING]  # the run, enqueued
+
+
 def test_workers_may_evaluate_with_other_numbers_of_envs_than_the_study(tmp_path):
     from sb3_hmfp.benchmark.distributed import check_same_benchmark, open_study
     from sb3_hmfp.benchmark.suite import make_specs

@@ -27,18 +27,19 @@ HEARTBEAT_SECONDS, GRACE_SECONDS = 60, 180
 
 def _backend(storage: str):
     import optuna
-    from optuna.storages import RetryFailedTrialCallback
 
     if storage.endswith(".log"):
         return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage))
-    # Optuna 4.9 renamed the callback that runs on a stale trial; older releases know only the old name.
+    # Optuna 4.9 renamed the callback that runs on a stale trial, and its argument; the old names are deprecated
+    # there and go in 6.0, and releases before 4.9 know only them.
+    retry = getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None) or optuna.storages.RetryFailedTrialCallback
     parameters = inspect.signature(optuna.storages.RDBStorage).parameters
     callback = "heartbeat_stale_trial_callback" if "heartbeat_stale_trial_callback" in parameters else "failed_trial_callback"
     return optuna.storages.RDBStorage(
         with_psycopg_driver(storage),
         heartbeat_interval=HEARTBEAT_SECONDS,
         grace_period=GRACE_SECONDS,
-        **{callback: RetryFailedTrialCallback(max_retry=3)},
+        **{callback: retry(max_retry=3)},
     )
 
 
