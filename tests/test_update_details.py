@@ -402,3 +402,33 @@ def test_quantile_huber_loss_is_sb3_contribs_in_value_and_gradient(target_nets):
     assert th.equal(current, inputs[0]) and th.equal(target, inputs[1])  # computed without writing into its inputs
     with pytest.raises(ValueError, match="must not require a gradient"):
         quantile_huber_loss(current, target.requires_grad_())
+
+
+def test_quantile_huber_loss_keeps_its_pairwise_buffers_and_each_result_its_own():
+    from sb3_contrib.common.utils import quantile_huber_loss as sb3_contrib_loss
+
+    from sb3_hmfp.hmfp.hmfp import quantile_huber_loss
+
+    resource = pytest.importorskip("resource")
+    generator = th.Generator().manual_seed(0)
+    # The Hardcore screen's shapes: fresh pairwise temporaries of this size were mapped and faulted in anew at every
+    # call (~1,800 page faults), two thirds of the loss's CPU time.
+    current = th.randn(256, 2, 25, generator=generator).requires_grad_()
+    target = 3 * th.randn(256, 1, 46, generator=generator)
+    for _ in range(3):
+        quantile_huber_loss(current, target).backward()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(20):
+        quantile_huber_loss(current, target).backward()
+    assert (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 20 < 100
+    # Calls of other shapes in between, and a loss differentiated after later calls reused the buffers: each
+    # value and gradient is still its own.
+    small = th.randn(4, 2, 3, generator=generator).requires_grad_()
+    small_target = th.randn(4, 2, 5, generator=generator)
+    first, second = quantile_huber_loss(current, target), quantile_huber_loss(small, small_target)
+    quantile_huber_loss(current, 2 * target)
+    for quantiles, targets, loss in ((current, target, first), (small, small_target, second)):
+        expected = sb3_contrib_loss(quantiles, targets, sum_over_quantiles=False)
+        (grad,), (expected_grad,) = th.autograd.grad(loss, quantiles), th.autograd.grad(expected, quantiles)
+        assert loss.item() == pytest.approx(expected.item(), rel=1e-5)
+        assert th.allclose(grad, expected_grad, rtol=1e-4, atol=1e-9)

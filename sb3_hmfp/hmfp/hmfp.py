@@ -4,6 +4,7 @@ import copy
 import io
 import json
 import pathlib
+import threading
 from collections.abc import Iterable
 from typing import Any, ClassVar, TypeVar
 
@@ -837,6 +838,25 @@ def polyak_update_foreach(params: Iterable[th.Tensor], target_params: Iterable[t
             th._foreach_lerp_(target_params, params, tau)
 
 
+#: The quantile loss's pairwise temporaries, kept between calls (per thread; the last shape only).
+_pairwise_workspace = threading.local()
+
+
+def _pairwise_buffers(shape: th.Size, dtype: th.dtype, device: th.device) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    """
+    Three tensors of the quantile loss's pairwise shape, the same ones from one call to the next. Fresh temporaries
+    of that size (~2.4 MB each at the Hardcore screen's shapes) are above the C allocator's threshold for memory
+    mapped apart: each update mapped them again and faulted in their pages, ~1,800 page faults a call, two thirds
+    of the loss's CPU time in the kernel (``benchmarks/NOTES.md``).
+    """
+    key = (tuple(shape), dtype, device)
+    cached = getattr(_pairwise_workspace, "buffers", None)
+    if cached is None or cached[0] != key:
+        cached = (key, tuple(th.empty(shape, dtype=dtype, device=device) for _ in range(3)))
+        _pairwise_workspace.buffers = cached
+    return cached[1]
+
+
 class _QuantileHuberLoss(th.autograd.Function):
     """The quantile Huber loss and its gradient with respect to the current quantiles, from one pass (see below)."""
 
@@ -844,14 +864,25 @@ class _QuantileHuberLoss(th.autograd.Function):
     def forward(ctx: Any, current_quantiles: th.Tensor, target_quantiles: th.Tensor) -> th.Tensor:
         n_quantiles = current_quantiles.shape[-1]
         taus = (th.arange(n_quantiles, device=current_quantiles.device, dtype=current_quantiles.dtype) + 0.5) / n_quantiles
-        # delta = current - target, (batch, nets, quantiles, targets); each temporary is reused in place.
-        delta = current_quantiles.unsqueeze(-1) - target_quantiles.unsqueeze(-2)
+        # delta = current - target, (batch, nets, quantiles, targets), split into its parts above and below 0: a pair
+        # weighs 1 - tau where the current quantile is above the target, tau where it is below, and the Huber loss
+        # and its derivative clip(delta, -1, 1) are the sums of theirs on the two parts. Sums over the targets
+        # first, the weights after: no pairwise weight tensor and no comparison, in three reused buffers.
+        current, target = current_quantiles.unsqueeze(-1), target_quantiles.unsqueeze(-2)
+        shape = th.broadcast_shapes(current.shape, target.shape)
+        delta, above, clipped = _pairwise_buffers(shape, th.result_type(current, target), current.device)
+        th.sub(current, target, out=delta)
+        th.clamp(delta, min=0.0, out=above)
+        below = th.sub(above, delta, out=delta)  # max(-delta, 0), over delta
+        th.clamp(above, max=1.0, out=clipped)
+        grad_above = clipped.sum(dim=-1)
+        huber_above = above.sub_(clipped, alpha=0.5).mul_(clipped).sum(dim=-1)  # Huber: c (x - c / 2)
+        th.clamp(below, max=1.0, out=clipped)
+        grad_below = clipped.sum(dim=-1)
+        huber_below = below.sub_(clipped, alpha=0.5).mul_(clipped).sum(dim=-1)
         n_pairs = delta.numel()
-        clipped = delta.clamp(-1.0, 1.0)  # the Huber loss's derivative
-        # |tau - 1{target - current < 0}|: 1 - tau where the current quantile is above the target.
-        weight = th.where(delta > 0, (1 - taus).unsqueeze(-1), taus.unsqueeze(-1))
-        loss = delta.sub_(clipped, alpha=0.5).mul_(clipped).mul_(weight).sum() / n_pairs  # Huber: c (delta - c / 2)
-        ctx.save_for_backward(clipped.mul_(weight).sum(dim=-1).div_(n_pairs))
+        loss = ((1 - taus) * huber_above + taus * huber_below).sum() / n_pairs
+        ctx.save_for_backward(((1 - taus) * grad_above - taus * grad_below).div_(n_pairs))
         return loss
 
     @staticmethod
@@ -866,10 +897,11 @@ def quantile_huber_loss(current_quantiles: th.Tensor, target_quantiles: th.Tenso
     sb3-contrib's ``quantile_huber_loss(current_quantiles, target_quantiles, sum_over_quantiles=False)`` (TQC's critic
     loss: the mean over every pair of a current and a target quantile of ``|tau - 1{target < current}| *
     huber(target - current)``, with the quantile midpoints ``tau``), the same value and gradient up to float rounding,
-    computed in one pass that writes each pairwise temporary in place and gives the gradient from the forward pass:
-    ~3.7× faster at the Hardcore screen's shapes (batch 256, 2 networks × 25 quantiles, 46 kept targets: a pairwise
-    tensor of 589k numbers, which made sb3-contrib's loss several times the cost of the critic's networks) on one
-    Intel Xeon thread (``benchmarks/NOTES.md``). Only the current quantiles get a gradient; the targets are constants.
+    computed in one pass that gives the gradient from the forward pass, sums over the targets before weighting, and
+    writes the pairwise numbers into three buffers kept from one call to the next. At the Hardcore screen's shapes
+    (batch 256, 2 networks × 25 quantiles, 46 kept targets: 589k pairs) on one Intel Xeon thread, ~2.9 ms of CPU a
+    call against sb3-contrib's ~20 and no page faults against its ~1,800; in a Hardcore run, the loss went from 30%
+    of training to 13% (``benchmarks/NOTES.md``). Only the current quantiles get a gradient; the targets are constants.
 
     :param current_quantiles: (batch, nets, quantiles)
     :param target_quantiles: (batch, 1, targets) or (batch, nets, targets), without gradient
