@@ -1,6 +1,7 @@
 """What each option of the off-policy update computes, and the SB3 plumbing around it (save/load variants, set_env, modes)."""
 
 import copy
+import platform
 
 import numpy as np
 import pytest
@@ -407,28 +408,49 @@ def test_quantile_huber_loss_is_sb3_contribs_in_value_and_gradient(target_nets):
 def test_quantile_huber_loss_keeps_its_pairwise_buffers_and_each_result_its_own():
     from sb3_contrib.common.utils import quantile_huber_loss as sb3_contrib_loss
 
-    from sb3_hmfp.hmfp.hmfp import quantile_huber_loss
+    from sb3_hmfp.hmfp.hmfp import _pairwise_buffers, quantile_huber_loss
 
-    resource = pytest.importorskip("resource")
     generator = th.Generator().manual_seed(0)
     # The Hardcore screen's shapes: fresh pairwise temporaries of this size were mapped and faulted in anew at every
-    # call (~1,800 page faults), two thirds of the loss's CPU time.
+    # call (~1,800 page faults with glibc's allocator), two thirds of the loss's CPU time.
     current = th.randn(256, 2, 25, generator=generator).requires_grad_()
     target = 3 * th.randn(256, 1, 46, generator=generator)
-    for _ in range(3):
-        quantile_huber_loss(current, target).backward()
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-    for _ in range(20):
-        quantile_huber_loss(current, target).backward()
-    assert (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 20 < 100
-    # Calls of other shapes in between, and a loss differentiated after later calls reused the buffers: each
-    # value and gradient is still its own.
+    shape, float32, cpu = th.Size([256, 2, 25, 46]), th.float32, th.device("cpu")
+    assert all(a is b for a, b in zip(_pairwise_buffers(shape, float32, cpu), _pairwise_buffers(shape, float32, cpu)))
+    if platform.system() == "Linux" and platform.libc_ver()[0] == "glibc":
+        import resource
+
+        for _ in range(3):
+            quantile_huber_loss(current, target).backward()
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        for _ in range(20):
+            quantile_huber_loss(current, target).backward()
+        assert (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 20 < 100
+    # Losses differentiated after later calls of the same shape wrote into the same buffers, and after a call of
+    # another shape: each value and gradient is still its own.
     small = th.randn(4, 2, 3, generator=generator).requires_grad_()
     small_target = th.randn(4, 2, 5, generator=generator)
-    first, second = quantile_huber_loss(current, target), quantile_huber_loss(small, small_target)
+    first = quantile_huber_loss(current, target)
     quantile_huber_loss(current, 2 * target)
+    second = quantile_huber_loss(small, small_target)
+    quantile_huber_loss(small, -small_target)
     for quantiles, targets, loss in ((current, target, first), (small, small_target, second)):
         expected = sb3_contrib_loss(quantiles, targets, sum_over_quantiles=False)
         (grad,), (expected_grad,) = th.autograd.grad(loss, quantiles), th.autograd.grad(expected, quantiles)
         assert loss.item() == pytest.approx(expected.item(), rel=1e-5)
         assert th.allclose(grad, expected_grad, rtol=1e-4, atol=1e-9)
+
+
+def test_quantile_huber_loss_after_a_call_in_inference_mode_and_with_infinite_differences():
+    from sb3_hmfp.hmfp.hmfp import quantile_huber_loss
+
+    # Buffers first made under inference mode are still written to outside it (a diagnostic, then training).
+    with th.inference_mode():
+        quantile_huber_loss(th.randn(4, 2, 3), th.randn(4, 1, 5))
+    current = th.randn(4, 2, 3).requires_grad_()
+    quantile_huber_loss(current, th.randn(4, 1, 5)).backward()
+    assert current.grad is not None and th.isfinite(current.grad).all()
+    # An infinite difference gives an infinite loss, as sb3-contrib's does, not inf - inf.
+    inf = float("inf")
+    assert quantile_huber_loss(th.tensor([[[inf, 0.0]]]), th.tensor([[[0.0, 1.0]]])).item() == inf
+    assert quantile_huber_loss(th.tensor([[[-inf, 0.0]]]), th.tensor([[[0.0, 1.0]]])).item() == inf

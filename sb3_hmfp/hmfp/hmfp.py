@@ -838,21 +838,27 @@ def polyak_update_foreach(params: Iterable[th.Tensor], target_params: Iterable[t
             th._foreach_lerp_(target_params, params, tau)
 
 
-#: The quantile loss's pairwise temporaries, kept between calls (per thread; the last shape only).
+#: The quantile loss's pairwise temporaries on the CPU, kept between calls (per thread; the last shape only).
 _pairwise_workspace = threading.local()
+#: Above this many pairs a call allocates its own (its arithmetic outweighs the allocation; nothing large is kept).
+_PAIRWISE_WORKSPACE_MAX_NUMEL = 1 << 22
 
 
 def _pairwise_buffers(shape: th.Size, dtype: th.dtype, device: th.device) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
     """
-    Three tensors of the quantile loss's pairwise shape, the same ones from one call to the next. Fresh temporaries
-    of that size (~2.4 MB each at the Hardcore screen's shapes) are above the C allocator's threshold for memory
-    mapped apart: each update mapped them again and faulted in their pages, ~1,800 page faults a call, two thirds
-    of the loss's CPU time in the kernel (``benchmarks/NOTES.md``).
+    Three tensors of the quantile loss's pairwise shape, on the CPU the same ones from one call to the next. Fresh
+    temporaries of that size (~2.4 MB each at the Hardcore screen's shapes) are above the C allocator's threshold
+    for memory mapped apart: each update mapped them again and faulted in their pages, ~1,800 page faults a call,
+    two thirds of the loss's CPU time in the kernel (``benchmarks/NOTES.md``). On a GPU, PyTorch's caching
+    allocator already reuses memory, and a large call (above ``_PAIRWISE_WORKSPACE_MAX_NUMEL`` pairs) keeps nothing.
     """
+    if device.type != "cpu" or th.Size(shape).numel() > _PAIRWISE_WORKSPACE_MAX_NUMEL:
+        return tuple(th.empty(shape, dtype=dtype, device=device) for _ in range(3))  # type: ignore[return-value]
     key = (tuple(shape), dtype, device)
     cached = getattr(_pairwise_workspace, "buffers", None)
     if cached is None or cached[0] != key:
-        cached = (key, tuple(th.empty(shape, dtype=dtype, device=device) for _ in range(3)))
+        with th.inference_mode(False):  # writable in and out of inference mode, whichever call made them
+            cached = (key, tuple(th.empty(shape, dtype=dtype, device=device) for _ in range(3)))
         _pairwise_workspace.buffers = cached
     return cached[1]
 
@@ -873,7 +879,7 @@ class _QuantileHuberLoss(th.autograd.Function):
         delta, above, clipped = _pairwise_buffers(shape, th.result_type(current, target), current.device)
         th.sub(current, target, out=delta)
         th.clamp(delta, min=0.0, out=above)
-        below = th.sub(above, delta, out=delta)  # max(-delta, 0), over delta
+        below = delta.clamp_(max=0.0).neg_()  # max(-delta, 0), over delta (exact, infinities included)
         th.clamp(above, max=1.0, out=clipped)
         grad_above = clipped.sum(dim=-1)
         huber_above = above.sub_(clipped, alpha=0.5).mul_(clipped).sum(dim=-1)  # Huber: c (x - c / 2)
@@ -898,10 +904,11 @@ def quantile_huber_loss(current_quantiles: th.Tensor, target_quantiles: th.Tenso
     loss: the mean over every pair of a current and a target quantile of ``|tau - 1{target < current}| *
     huber(target - current)``, with the quantile midpoints ``tau``), the same value and gradient up to float rounding,
     computed in one pass that gives the gradient from the forward pass, sums over the targets before weighting, and
-    writes the pairwise numbers into three buffers kept from one call to the next. At the Hardcore screen's shapes
-    (batch 256, 2 networks × 25 quantiles, 46 kept targets: 589k pairs) on one Intel Xeon thread, ~2.9 ms of CPU a
-    call against sb3-contrib's ~20 and no page faults against its ~1,800; in a Hardcore run, the loss went from 30%
-    of training to 13% (``benchmarks/NOTES.md``). Only the current quantiles get a gradient; the targets are constants.
+    writes the pairwise numbers into three buffers kept from one call to the next on the CPU. At the Hardcore
+    screen's shapes (batch 256, 2 networks × 25 quantiles, 46 kept targets: 589k pairs) on one Intel Xeon thread,
+    ~3 ms of CPU a call against sb3-contrib's ~18–20, and no page faults against its ~1,300–1,800; in a Hardcore run,
+    the loss went from 30% of training to 13% (``benchmarks/NOTES.md``). Only the current quantiles get a gradient;
+    the targets are constants.
 
     :param current_quantiles: (batch, nets, quantiles)
     :param target_quantiles: (batch, 1, targets) or (batch, nets, targets), without gradient
