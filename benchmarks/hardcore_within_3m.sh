@@ -5,7 +5,8 @@
 # screen's own folder benchmarks/results/BipedalWalkerHardcore-v3-<VARIANT>: a run finished at 1M resumes from its
 # last checkpoint (on the machine that holds it: checkpoints are git-ignored, and without one the benchmark refuses
 # rather than start again over the committed results), a seed without a run starts from scratch; evaluated every
-# 100k steps, then 100 episodes each of the last and the best model. One run at a time over the seeds given (two of these commands run side by side).
+# 100k steps, then 100 episodes each of the last and the best model. One run at a time over the seeds given (two
+# of these commands run side by side).
 # Usage, from the repository root:  bash benchmarks/hardcore_within_3m.sh VARIANT SEED...
 set -euo pipefail
 . "$(dirname "$0")/variant_screen.sh"

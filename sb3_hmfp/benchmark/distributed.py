@@ -17,7 +17,7 @@ import inspect
 import pathlib
 import time
 
-from sb3_hmfp.benchmark.runner import RunSpec, run
+from sb3_hmfp.benchmark.runner import RUN_FILES, RunSpec, run
 from sb3_hmfp.benchmark.suite import check_folder, spec_from_dict
 from sb3_hmfp.zoo.cli import UsageError, with_psycopg_driver
 
@@ -41,10 +41,6 @@ def _backend(storage: str):
         grace_period=GRACE_SECONDS,
         **{callback: retry(max_retry=3)},
     )
-
-
-#: The files of a finished run that go to the artifact store (what a report needs; no checkpoint).
-RUN_FILES = ("result.json", "curve.csv", "episodes.csv")
 
 
 def artifact_location(storage: str, artifacts: str | None) -> str:

@@ -34,6 +34,9 @@ from sb3_hmfp.checkpoints import Checkpoint, fsync_path, newest_complete, write_
 from sb3_hmfp.checks import UsageError
 from sb3_hmfp.config import evaluation_seed
 
+#: The files of a run that hold its results (a finished run's, what a report needs; no checkpoint).
+RUN_FILES = ("result.json", "curve.csv", "episodes.csv")
+
 #: First-evaluation thresholds for time-to-threshold ("solved" levels; Pendulum's is a common target).
 THRESHOLDS = {
     "BipedalWalker-v3": 300.0,
@@ -148,6 +151,11 @@ def latest_checkpoint(run_dir: pathlib.Path, verify: bool = True) -> pathlib.Pat
     return None if newest is None else newest[0].name
 
 
+def has_checkpoint(run_dir: pathlib.Path) -> bool:
+    """Whether the run has a checkpoint with its marker written (``checkpoint`` or ``checkpoint.old``), read or not."""
+    return any((run_dir / name / "state.json").exists() for name in ("checkpoint", "checkpoint.old"))
+
+
 def trusted_checkpoint(run_dir: pathlib.Path) -> pathlib.Path | None:
     """
     The checkpoint to resume ``run_dir`` from, as ``run_dir / "checkpoint"``: where only ``checkpoint.old`` reads
@@ -159,7 +167,7 @@ def trusted_checkpoint(run_dir: pathlib.Path) -> pathlib.Path | None:
     """
     checkpoint = latest_checkpoint(run_dir)
     if checkpoint is None:
-        if any((run_dir / name / "state.json").exists() for name in ("checkpoint", "checkpoint.old")):
+        if has_checkpoint(run_dir):
             raise ValueError(
                 f"{run_dir}: none of its checkpoints reads back (see the warnings above); move the folder away "
                 "to run it again from the start"
@@ -191,10 +199,9 @@ def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
 
 def check_resumable(folder: pathlib.Path, specs: list) -> None:
     """
-    Refuse, before anything runs, a run whose folder records results (``result.json``, ``curve.csv``,
-    ``episodes.csv``) that this budget goes beyond, with no checkpoint to go on from: a result folder committed
-    without its git-ignored checkpoints, on another machine or a fresh clone. Started from 0 instead, the run would
-    overwrite the results it was meant to extend.
+    Refuse, before anything runs, a run whose folder records results (``RUN_FILES``) that this budget goes beyond,
+    with no checkpoint to go on from: a result folder committed without its git-ignored checkpoints, on another
+    machine or a fresh clone. Started from 0 instead, the run would overwrite the results it was meant to extend.
 
     :param folder: the benchmark folder
     :param specs: the runs about to start
@@ -202,12 +209,12 @@ def check_resumable(folder: pathlib.Path, specs: list) -> None:
     """
     for spec in specs:
         run_dir = folder / spec.name
-        recorded = [name for name in ("result.json", "curve.csv", "episodes.csv") if (run_dir / name).exists()]
+        recorded = [name for name in RUN_FILES if (run_dir / name).exists()]
         if not recorded:
             continue
         if (run_dir / "result.json").exists() and is_finished(json.loads((run_dir / "result.json").read_text()), spec):
             continue
-        if any((run_dir / name / "state.json").exists() for name in ("checkpoint", "checkpoint.old")):
+        if has_checkpoint(run_dir):
             continue
         raise UsageError(
             f"{run_dir} holds results ({', '.join(recorded)}) but no checkpoint to go on from (checkpoints are "
