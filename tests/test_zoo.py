@@ -241,12 +241,33 @@ def test_dead_workers_trials_are_failed_and_live_ones_kept(tmp_path):
     )
     dead, alive, untagged = study.ask(), study.ask(), study.ask()
     dead.set_user_attr(sweeps.WORKER_ATTR, f"{socket.gethostname()}_999999999")  # no such process
-    alive.set_user_attr(sweeps.WORKER_ATTR, sweeps.worker_id())
+    other = "another-host_1234"  # a live worker elsewhere: its liveness file is fresh
+    alive.set_user_attr(sweeps.WORKER_ATTR, other)
     sweeps.liveness_folder(journal).mkdir()
     (sweeps.liveness_folder(journal) / sweeps.worker_id()).touch()
-    assert sweeps.fail_dead_workers_trials(journal, "s") == [dead.number]  # the untagged one is within its grace
+    (sweeps.liveness_folder(journal) / other).touch()
+    # The untagged one may be the live worker's, an instant before it tags it: it waits for its grace period.
+    assert sweeps.fail_dead_workers_trials(journal, "s") == [dead.number]
     assert sweeps.fail_dead_workers_trials(journal, "s", grace_seconds=0) == [untagged.number]
     assert [t.number for t in trials_in(journal, "s", TrialState.RUNNING)] == [alive.number]
+
+
+def test_an_untagged_trial_is_failed_at_once_when_no_other_worker_is_alive(tmp_path):
+    from sb3_hmfp.zoo import sweeps
+
+    journal = str(tmp_path / "study.log")
+    study = optuna.create_study(
+        study_name="s", storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(journal))
+    )
+    untagged = study.ask()  # its worker was killed between creating the trial and tagging it
+    folder = sweeps.liveness_folder(journal)
+    folder.mkdir()
+    (folder / sweeps.worker_id()).touch()  # this worker, starting
+    stale = folder / "another-host_1234"  # a worker elsewhere that stopped touching its file
+    stale.touch()
+    os.utime(stale, (time.time() - 10 * sweeps.LIVENESS_SECONDS,) * 2)
+    assert sweeps.fail_dead_workers_trials(journal, "s") == [untagged.number]
+    assert not trials_in(journal, "s", TrialState.RUNNING)
 
 
 def trials_in(storage: str, study_name: str, state) -> list:

@@ -9,7 +9,8 @@ tried again. This module gives journal sweeps the same guarantees, on Optuna's p
 - every worker keeps a liveness file beside the journal (``<journal>.workers/<host>_<pid>``, touched every
   ``LIVENESS_SECONDS``) and tags each trial it runs with its id (the trial's ``sb3_hmfp_worker`` user attribute);
 - a starting worker marks FAIL every RUNNING trial whose worker is dead (its liveness file stale, or, on the same
-  host, its process gone);
+  host, its process gone), and every untagged RUNNING trial (its worker was killed between creating and tagging
+  it) at once when no other worker is alive, after a grace period otherwise;
 - the sampler's seed is offset by the number of trials the study already holds, so that a restarted worker does
   not draw the sequence its predecessor drew.
 """
@@ -59,8 +60,9 @@ def _storage(journal: str | pathlib.Path):
 
 def fail_dead_workers_trials(journal: str | pathlib.Path, study_name: str, grace_seconds: float = 60.0) -> list[int]:
     """
-    Mark FAIL the RUNNING trials of ``study_name`` whose worker is dead; a trial with no worker tag (one created by
-    a worker an instant before it tags it, or by another tool) only once it has run ``grace_seconds``.
+    Mark FAIL the RUNNING trials of ``study_name`` whose worker is dead. A trial with no worker tag was created by a
+    worker that had not tagged it yet, or by another tool: it is failed at once when no worker but this process is
+    alive, otherwise only once it has run ``grace_seconds`` (its worker may be about to tag it).
 
     :return: the numbers of the trials marked FAIL
     """
@@ -76,12 +78,15 @@ def fail_dead_workers_trials(journal: str | pathlib.Path, study_name: str, grace
     from optuna.exceptions import UpdateFinishedTrialError
 
     failed = []
+    others_alive = None  # looked up on the first untagged trial only
     for trial in storage.get_all_trials(study_id, deepcopy=False, states=(TrialState.RUNNING,)):
         worker = trial.user_attrs.get(WORKER_ATTR)
         if worker is None:
+            if others_alive is None:
+                others_alive = other_workers_alive(journal)
             started = trial.datetime_start
             now = datetime.now(started.tzinfo) if started is not None else None
-            if started is None or (now - started).total_seconds() < grace_seconds:
+            if others_alive and (started is None or (now - started).total_seconds() < grace_seconds):
                 continue
         elif is_alive(journal, worker):
             continue
@@ -91,6 +96,14 @@ def fail_dead_workers_trials(journal: str | pathlib.Path, study_name: str, grace
             continue
         failed.append(trial.number)
     return failed
+
+
+def other_workers_alive(journal: str | pathlib.Path) -> bool:
+    """Whether a worker other than this process is alive on ``journal`` (by the liveness files beside it)."""
+    folder = liveness_folder(journal)
+    if not folder.is_dir():
+        return False
+    return any(path.name != worker_id() and is_alive(journal, path.name) for path in folder.iterdir())
 
 
 def trial_count(journal: str | pathlib.Path, study_name: str) -> int:
