@@ -13,22 +13,25 @@ def test_every_sampled_config_is_valid(n_envs):
     study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=n_envs))
     env = make_vec_env("Pendulum-v1", n_envs=n_envs)
     seen_updates, seen_target_kls, seen_layer_norm, seen_averages, seen_q_gammas = set(), set(), set(), set(), set()
+    seen_critics = set()
     for _ in range(40):
         trial = study.ask()
         params = sample_hmfp_params(trial, n_actions=1, n_envs=n_envs, additional_args={})
         assert params["batch_size"] <= params["n_steps"] * n_envs
-        HMFP("MlpPolicy", env, **params)  # raises on any impossible hyperparameter
+        model = HMFP("MlpPolicy", env, **params)  # raises on any impossible hyperparameter
         assert convert_hmfp_params(trial.params) == params  # what rl-zoo's --trial-id rebuilds
         seen_updates.add(params["n_off_policy_updates"])
         seen_target_kls.add(params.get("off_policy_target_kl"))
         seen_layer_norm.add(params["policy_kwargs"].get("critic_layer_norm", False))
         seen_averages.add(params.get("averaged_policy_tau"))
         seen_q_gammas.add(params["off_policy_gamma"])
+        seen_critics.add((model.policy.n_quantiles, params.get("top_quantiles_to_drop_per_net")))
         assert ("off_policy_kl_coef" in params) == (params.get("off_policy_target_kl") is not None)
         study.tell(trial, 0.0)
     assert 0 in seen_updates and len(seen_updates) > 2  # plain PPO is part of the space
     assert seen_target_kls == {None, 0.01, 0.02, 0.05} and seen_layer_norm == {False, True}
     assert seen_averages == {None, 0.05, 0.1, 0.2} and seen_q_gammas == {None, 0.98}
+    assert seen_critics == {(None, None), (25, 0), (25, 2), (25, 5)}  # the drop is sampled for quantile critics only
 
 
 def test_trials_of_a_space_without_the_trust_region_convert_as_before():
@@ -43,6 +46,10 @@ def test_trials_of_a_space_without_the_trust_region_convert_as_before():
     params = convert_hmfp_params(old)
     assert "off_policy_kl_coef" not in params and "critic_layer_norm" not in params["policy_kwargs"]
     assert "averaged_policy_tau" not in params and "off_policy_gamma" not in params
+    assert "n_quantiles" not in params["policy_kwargs"] and "top_quantiles_to_drop_per_net" not in params
+    quantiles = convert_hmfp_params(dict(old, n_quantiles=25, top_quantiles_to_drop_per_net=2))
+    assert quantiles["policy_kwargs"]["n_quantiles"] == 25 and quantiles["top_quantiles_to_drop_per_net"] == 2
+    assert "n_quantiles" not in convert_hmfp_params(dict(old, n_quantiles=0))["policy_kwargs"]
     assert convert_hmfp_params(dict(old, averaged_policy_tau=0.1))["averaged_policy_tau"] == 0.1
     assert "averaged_policy_tau" not in convert_hmfp_params(dict(old, averaged_policy_tau=0.0))
     trust_region = convert_hmfp_params(dict(old, off_policy_target_kl=0.02, critic_layer_norm=True))

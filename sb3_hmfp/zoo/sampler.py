@@ -33,14 +33,17 @@ def convert_hmfp_params(sampled_params: dict[str, Any]) -> dict[str, Any]:
             "activation_fn": ACTIVATIONS[params.pop("activation_fn")],
         },
     }
-    # Spaces of older studies have none of these: their trials convert as before (no trust region, plain critics,
-    # predict with the policy itself).
+    # Spaces of older studies have none of these: their trials convert as before (no trust region, plain critics
+    # with one Q-value each, predict with the policy itself).
     target_kl = params.pop("off_policy_target_kl", 0.0)
     if target_kl > 0:  # 0: no trust region on the DPG step
         hyperparams["off_policy_kl_coef"] = TRUST_REGION_START_COEF
         hyperparams["off_policy_target_kl"] = target_kl
     if params.pop("critic_layer_norm", False):
         hyperparams["policy_kwargs"]["critic_layer_norm"] = True
+    n_quantiles = params.pop("n_quantiles", 0)
+    if n_quantiles:  # 0: one Q-value per network (and no top quantiles to drop)
+        hyperparams["policy_kwargs"]["n_quantiles"] = n_quantiles
     averaged_policy_tau = params.pop("averaged_policy_tau", 0.0)
     if averaged_policy_tau > 0:  # 0: predict acts with the policy itself
         hyperparams["averaged_policy_tau"] = averaged_policy_tau
@@ -53,8 +56,8 @@ def sample_hmfp_params(trial: optuna.Trial, n_actions: int, n_envs: int, additio
     Sample HMFP hyperparameters: the PPO part, the off-policy part, the trust region on the DPG step (a target KL,
     from a coefficient of :data:`TRUST_REGION_START_COEF`, or none), LayerNorm critics, the Q target's discount
     (``off_policy_gamma``: PPO's ``gamma`` or rl-zoo's off-policy 0.98) and acting with an average of the policy's
-    weights (``averaged_policy_tau``, or none). Every sampled config is
-    valid: the PPO minibatch never exceeds ``n_steps * n_envs`` (its range depends on the sampled ``n_steps``).
+    weights (``averaged_policy_tau``, or none), and a distributional critic as TQC's (``n_quantiles``, with how many of
+    each network's top quantiles the Q target drops, or none). Every sampled config is valid: the PPO minibatch never exceeds ``n_steps * n_envs`` (its range depends on the sampled ``n_steps``).
 
     :param trial: the Optuna trial
     :param n_actions: action dimension (unused: HMFP explores with its Gaussian policy)
@@ -92,7 +95,11 @@ def sample_hmfp_params(trial: optuna.Trial, n_actions: int, n_envs: int, additio
         # The Q target's discount (None: PPO's gamma) and the average of the policy that predict acts with (0: none).
         "off_policy_gamma": trial.suggest_categorical("off_policy_gamma", [None, 0.98]),
         "averaged_policy_tau": trial.suggest_categorical("averaged_policy_tau", [0.0, 0.05, 0.1, 0.2]),
+        # A distributional critic (0: one Q-value per network), with TQC's choice of dropped top quantiles.
+        "n_quantiles": trial.suggest_categorical("n_quantiles", [0, 25]),
     }
+    if sampled["n_quantiles"]:
+        sampled["top_quantiles_to_drop_per_net"] = trial.suggest_categorical("top_quantiles_to_drop_per_net", [0, 2, 5])
     hyperparams = convert_hmfp_params(sampled)
     for name in ("gamma", "n_steps", "batch_size", "off_policy_batch_size"):
         trial.set_user_attr(name, hyperparams[name])
