@@ -864,7 +864,8 @@ BENCHMARK_CONFIGS = sorted((pathlib.Path(__file__).resolve().parents[1] / "bench
 
 @pytest.mark.parametrize("path", BENCHMARK_CONFIGS, ids=[path.stem for path in BENCHMARK_CONFIGS])
 def test_every_benchmark_config_is_a_valid_hmfp_entry(path):
-    # A misspelt option or an impossible value fails here, not an hour into a screen.
+    # A misspelt option or an impossible value fails here, not an hour into a screen: the model is built whole
+    # (policy, critic and buffer, whose set-up checks the policy's options), on a small buffer.
     from sb3_hmfp.checks import read_yml
     from sb3_hmfp.config import normalize_kwargs, to_hmfp_kwargs
 
@@ -873,8 +874,11 @@ def test_every_benchmark_config_is_a_valid_hmfp_entry(path):
     for env_id, entry in entries.items():
         kwargs = to_hmfp_kwargs(dict(entry))
         normalize_kwargs(entry)
-        model = HMFP(entry.get("policy", "MlpPolicy"), env_id, _init_setup_model=False, **kwargs)
+        needed = max(kwargs.get("learning_starts", 0), kwargs.get("off_policy_batch_size", 0), 1000)
+        kwargs["buffer_size"] = min(kwargs.get("buffer_size", needed), needed)  # what the updates wait for
+        model = HMFP(entry.get("policy", "MlpPolicy"), env_id, **kwargs)
         assert model.n_off_policy_updates == entry.get("n_off_policy_updates", model.n_off_policy_updates)
+        assert model.policy.n_quantiles == kwargs.get("policy_kwargs", {}).get("n_quantiles")
 
 
 def test_two_commands_started_together_into_one_folder_both_enter_its_meta(tmp_path, monkeypatch):

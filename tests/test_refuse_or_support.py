@@ -87,6 +87,22 @@ def test_n_step_returns_survive_save_and_load(tmp_path):
     loaded.learn(128)  # and it trains on
 
 
+@pytest.mark.parametrize("saved, loaded", [(1, 3), (3, 1), (3, 2)])
+def test_off_policy_n_steps_given_at_load_sets_the_q_target(tmp_path, saved, loaded):
+    model = HMFP("MlpPolicy", "Pendulum-v1", off_policy_n_steps=saved, seed=0, **SMALL)
+    model.learn(128)
+    model.save(tmp_path / "model.zip")
+    model.save_replay_buffer(tmp_path / "buffer.pkl")
+    resumed = HMFP.load(tmp_path / "model.zip", env=make_vec_env("Pendulum-v1"), off_policy_n_steps=loaded)
+    assert getattr(resumed.replay_buffer, "n_steps", 1) == loaded  # not the saved model's kind of buffer
+    assert isinstance(resumed.replay_buffer, NStepReplayBuffer) == (loaded > 1)
+    # The saved buffer's samples give the other target: loading it would replace the model's without a word.
+    with pytest.raises(ValueError, match=r"buffer\.pkl is a replay buffer for another setting: .*-step"):
+        resumed.load_replay_buffer(tmp_path / "buffer.pkl")
+    assert getattr(resumed.replay_buffer, "n_steps", 1) == loaded
+    resumed.learn(128, reset_num_timesteps=False)
+
+
 @pytest.mark.parametrize("reset", ["learn", "load"])
 def test_n_step_targets_stop_where_the_env_was_reset(tmp_path, reset):
     env = make_vec_env("Pendulum-v1", n_envs=1)  # 200-step episodes: none ends within 128 steps

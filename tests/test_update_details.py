@@ -330,6 +330,31 @@ def test_averaged_policy_survives_save_and_load(tmp_path):
     assert HMFP.load(tmp_path / "plain").averaged_policy is None
 
 
+def test_averaging_can_be_turned_on_or_off_when_a_model_is_loaded(tmp_path):
+    # rl-zoo's --trained-agent loads a checkpoint with the yml's hyperparameters, which may have gained or lost the
+    # average since the checkpoint was saved.
+    plain = averaging_model()
+    plain.learn(128)
+    plain.save(tmp_path / "plain")
+    averaging = HMFP.load(tmp_path / "plain", env=make_vec_env("Pendulum-v1", n_envs=2), averaged_policy_tau=0.5)
+    assert averaging.averaged_policy is not None and averaging._n_averaged_policy_updates == 0
+    observations = np.stack([plain.observation_space.sample() for _ in range(5)])
+    np.testing.assert_array_equal(  # the loaded policy acts until the first update starts the average from it
+        averaging.predict(observations, deterministic=True)[0], plain.predict(observations, deterministic=True)[0]
+    )
+    averaging.learn(128, reset_num_timesteps=False)
+    assert averaging._n_averaged_policy_updates == 1
+    for averaged, online in zip(averaging.averaged_policy.parameters(), averaging.policy.parameters(), strict=True):
+        assert th.equal(averaged, online)
+    averaging.save(tmp_path / "averaging")
+    unaveraged = HMFP.load(tmp_path / "averaging", averaged_policy_tau=None)
+    assert unaveraged.averaged_policy is None
+    np.testing.assert_array_equal(
+        unaveraged.predict(observations, deterministic=True)[0],
+        averaging.policy.predict(observations, deterministic=True)[0],
+    )
+
+
 def quantile_model(**kwargs) -> HMFP:
     """A filled model with a distributional critic: twin networks of 5 quantiles each."""
     kwargs.setdefault("policy_kwargs", dict(n_quantiles=5, net_arch=dict(pi=[16], vf=[16], qf=[32])))

@@ -334,18 +334,21 @@ class HMFP(PPO):
                 f"HMFP: off_policy_n_steps={self.off_policy_n_steps} needs Box observations: SB3's NStepReplayBuffer "
                 "has no Dict version (set off_policy_n_steps=1)"
             )
-        if self.replay_buffer_class is None:
-            if self.off_policy_n_steps > 1:
-                self.replay_buffer_class = NStepReplayBuffer
-                self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_steps": self.off_policy_n_steps}
-            elif isinstance(self.observation_space, spaces.Dict):
-                self.replay_buffer_class = DictReplayBuffer
-            else:
-                self.replay_buffer_class = ReplayBuffer
+        # Resolved here, not stored: ``load(path, off_policy_n_steps=...)`` sets up the model again, and a class
+        # stored at the first set-up would keep the saved buffer's kind (a 1-step target for a 3-step one, say).
+        replay_buffer_class = self.replay_buffer_class
         replay_buffer_kwargs = {"handle_timeout_termination": True, **self.replay_buffer_kwargs}
-        if issubclass(self.replay_buffer_class, NStepReplayBuffer):
+        if replay_buffer_class is None:
+            if self.off_policy_n_steps > 1:
+                replay_buffer_class = NStepReplayBuffer
+                replay_buffer_kwargs["n_steps"] = self.off_policy_n_steps
+            elif isinstance(self.observation_space, spaces.Dict):
+                replay_buffer_class = DictReplayBuffer
+            else:
+                replay_buffer_class = ReplayBuffer
+        if issubclass(replay_buffer_class, NStepReplayBuffer):
             replay_buffer_kwargs.setdefault("gamma", self.q_gamma)  # its discounts enter the Q target
-        self.replay_buffer = self.replay_buffer_class(
+        self.replay_buffer = replay_buffer_class(
             self.buffer_size,
             self.observation_space,  # type: ignore[arg-type]
             self.action_space,
@@ -418,7 +421,9 @@ class HMFP(PPO):
         """
         Load a replay buffer saved with ``save_replay_buffer`` (SB3's ``OffPolicyAlgorithm.load_replay_buffer``),
         refusing one made for other observation or action spaces or another number of envs, which would load
-        and then fail in ``learn`` (or, worse, train on transitions of another task).
+        and then fail in ``learn`` (or, worse, train on transitions of another task), and one whose Q target
+        differs from the model's (another ``off_policy_n_steps`` or n-step discount), which would replace the
+        model's target without a word.
 
         :param path: the pickled replay buffer
         :param truncate_last_traj: passed on to SB3 (only used by ``HerReplayBuffer``, which HMFP refuses)
@@ -439,6 +444,8 @@ class HMFP(PPO):
             problems.append(f"action space {one_line(loaded.action_space)} (the model's: {one_line(self.action_space)})")
         if self.env is not None and loaded.n_envs != self.n_envs:
             problems.append(f"n_envs={loaded.n_envs} (the model's env has {self.n_envs})")
+        if _q_target_of(loaded) != _q_target_of(previous):
+            problems.append(f"{_q_target_of(loaded)} (the model's: {_q_target_of(previous)})")
         if problems:
             self.replay_buffer = previous
             raise ValueError(f"{path} is a replay buffer for another setting: {'; '.join(problems)}")
@@ -676,6 +683,33 @@ class HMFP(PPO):
             "_replay_last_obs",
         ]
 
+    def set_parameters(
+        self,
+        load_path_or_dict: str | pathlib.Path | io.BufferedIOBase | dict[str, dict],
+        exact_match: bool = True,
+        device: th.device | str = "auto",
+    ) -> None:
+        """
+        SB3's ``set_parameters``, where the average of the policy's weights follows this model's
+        ``averaged_policy_tau``, not the file's: a model that averages, given parameters saved without an average
+        (``HMFP.load(path, averaged_policy_tau=0.1)`` of a model trained without one), starts its average at its
+        next update, as a new model does; a model that does not average leaves the file's average out.
+
+        :param load_path_or_dict: a saved model (path or file-like) or a dictionary as ``get_parameters`` returns
+        :param exact_match: whether every one of the model's parameter groups must be given (SB3's)
+        :param device: where to load the file's tensors
+        """
+        if isinstance(load_path_or_dict, dict):
+            params = dict(load_path_or_dict)
+        else:
+            _, params, _ = load_from_zip_file(load_path_or_dict, device=device, load_data=False)
+        if self.averaged_policy is None:
+            params.pop("averaged_policy", None)
+        elif "averaged_policy" not in params:
+            params["averaged_policy"] = self.averaged_policy.state_dict()
+            self._n_averaged_policy_updates = 0  # its next update copies the policy, then averages
+        super().set_parameters(params, exact_match, device)
+
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts = ["policy", "policy.optimizer", "policy.critic.optimizer", "policy.actor_optimizer"]
         if self.averaged_policy is not None:
@@ -817,6 +851,13 @@ class HMFP(PPO):
                 f"{path} is not an HMFP model (its policy class is {saved_by}); load it with the algorithm that saved it"
             )
         return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)
+
+
+def _q_target_of(buffer: ReplayBuffer) -> str:
+    """The Q target a replay buffer's samples give, in words: its kind, and for n-step returns their length and discount."""
+    if isinstance(buffer, NStepReplayBuffer):
+        return f"{type(buffer).__name__} of {buffer.n_steps}-step returns discounted by {buffer.gamma:g}"
+    return f"{type(buffer).__name__} of 1-step transitions"
 
 
 def polyak_update_foreach(params: Iterable[th.Tensor], target_params: Iterable[th.Tensor], tau: float) -> None:
