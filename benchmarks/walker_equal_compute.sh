@@ -9,7 +9,8 @@ set -euo pipefail
 common=(--env BipedalWalker-v3 --n-timesteps 5000000 --time-budget 60 --eval-minutes 5 --eval-freq 50000 --n-jobs 2
     --refresh 300 --output benchmarks/results/BipedalWalker-v3-equal-compute)
 # The peers first: their runs do not depend on HMFP's entry. The last command, the table's own, then finds them
-# finished and runs HMFP's (rerun after a change of HMFP's shipped entry by deleting the folder's hmfp_seed*).
+# finished and runs HMFP's. After a change of HMFP's shipped entry the benchmark refuses the folder's hmfp_seed* runs
+# (each records the entry it trained with): move them away, and this command runs them with the new entry.
 python -m sb3_hmfp.benchmark "${common[@]}" --algos ppo tqc sac ddpg --seeds 0 1 2
 python -m sb3_hmfp.benchmark "${common[@]}" --algos td3 crossq --seeds 0
 python -m sb3_hmfp.benchmark "${common[@]}" --algos hmfp ppo tqc sac ddpg --seeds 0 1 2

@@ -175,3 +175,34 @@ def test_benchmark_refuses_to_extend_results_that_came_without_their_checkpoint(
     if recorded == "finished at a smaller budget":  # at its own budget it is finished: nothing to run, the report
         benchmark_main([*TINY_RUN, "--output", str(folder)])
         assert (run / "curve.csv").read_text() == curve
+
+
+@pytest.mark.parametrize("recorded", ["finished", "unfinished"])
+def test_benchmark_refuses_a_run_made_with_another_config_entry(finished_benchmark, tmp_path, monkeypatch, recorded):
+    # The shipped entry changed after the run: finished, it would stand in the report for a config it did not run;
+    # resumed, it would mix the two.
+    from sb3_hmfp.config import DEFAULT_HYPERPARAMS
+    from sb3_hmfp.zoo import cli
+
+    folder = tmp_path / "bench"
+    shutil.copytree(finished_benchmark, folder)
+    run_dir = folder / "hmfp_seed0"
+    shipped = yaml.safe_load(DEFAULT_HYPERPARAMS.read_text())
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["hyperparams"] == json.loads(json.dumps(shipped["Pendulum-v1"], sort_keys=True, default=str))
+    args = [*TINY_RUN, "--output", str(folder)]
+    if recorded == "unfinished":  # killed before its result: only the checkpoint says what it trained with
+        (run_dir / "result.json").unlink()
+        budget = args.index("--n-timesteps") + 1
+        args[budget] = "2048"
+    changed = dict(shipped, **{"Pendulum-v1": dict(shipped["Pendulum-v1"], learning_rate=0.0123)})
+    (tmp_path / "hmfp.yml").write_text(yaml.safe_dump(changed))
+    monkeypatch.setattr(cli, "DEFAULT_HYPERPARAMS", tmp_path / "hmfp.yml")
+    curve = (run_dir / "curve.csv").read_text()
+    refusal = r"hmfp_seed0 was trained with another hmfp config for Pendulum-v1 .*\(changed: learning_rate\)"
+    with pytest.raises(SystemExit, match=refusal):
+        benchmark_main(args)
+    assert (run_dir / "curve.csv").read_text() == curve  # nothing overwritten
+    monkeypatch.setattr(cli, "DEFAULT_HYPERPARAMS", DEFAULT_HYPERPARAMS)  # the entry it ran with: it goes on
+    benchmark_main(args)
+    assert json.loads((run_dir / "result.json").read_text())["hyperparams"] == result["hyperparams"]

@@ -197,11 +197,42 @@ def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
+def run_hyperparams(spec: RunSpec) -> dict | None:
+    """
+    The config entry a run trains with, as its yml file holds it now: the env's entry, else the file's ``default``
+    (HMFP's from ``spec.config`` or the shipped ``hmfp.yml``, a peer's from the installed rl-zoo; None: no such
+    yml file or entry). Recorded with the run's checkpoints and result, so that a later change is seen.
+    """
+    from sb3_hmfp.checks import read_yml
+    from sb3_hmfp.zoo.cli import config_path
+
+    path = config_path(spec.algo, spec.config if spec.algo == "hmfp" else None)
+    if path is None or not path.is_file():
+        return None
+    entries = read_yml(path)
+    entry = entries.get(spec.env_id, entries.get("default"))
+    return None if entry is None else json.loads(json.dumps(entry, sort_keys=True, default=str))
+
+
+def recorded_hyperparams(run_dir: pathlib.Path) -> dict | None:
+    """The config entry a run's result, else its newest checkpoint, says it trained with (None: none recorded)."""
+    result_path = run_dir / "result.json"
+    if result_path.exists():
+        return json.loads(result_path.read_text()).get("hyperparams")
+    state = read_state(run_dir)
+    return None if state is None else state.get("hyperparams")
+
+
 def check_resumable(folder: pathlib.Path, specs: list) -> None:
     """
-    Refuse, before anything runs, a run whose folder records results (``RUN_FILES``) that this budget goes beyond,
-    with no checkpoint to go on from: a result folder committed without its git-ignored checkpoints, on another
-    machine or a fresh clone. Started from 0 instead, the run would overwrite the results it was meant to extend.
+    Refuse, before anything runs, a run that cannot go on as asked:
+
+    - its folder records results (``RUN_FILES``) that this budget goes beyond, with no checkpoint to go on from: a
+      result folder committed without its git-ignored checkpoints, on another machine or a fresh clone. Started
+      from 0 instead, the run would overwrite the results it was meant to extend;
+    - its result or checkpoint was made with another config entry than its yml file holds now (a changed shipped
+      ``hmfp.yml`` entry, another rl-zoo release's config): resumed, it would mix two configs; finished, it would
+      stand in the report for a config it did not run.
 
     :param folder: the benchmark folder
     :param specs: the runs about to start
@@ -210,6 +241,18 @@ def check_resumable(folder: pathlib.Path, specs: list) -> None:
     for spec in specs:
         run_dir = folder / spec.name
         recorded = [name for name in RUN_FILES if (run_dir / name).exists()]
+        if not recorded and not has_checkpoint(run_dir):
+            continue
+        trained_with = recorded_hyperparams(run_dir)
+        current = run_hyperparams(spec) if trained_with is not None else None
+        if trained_with is not None and trained_with != current:
+            now = current or {}
+            changed = sorted(key for key in {*trained_with, *now} if trained_with.get(key) != now.get(key))
+            raise UsageError(
+                f"{run_dir} was trained with another {spec.algo} config for {spec.env_id} than its yml file holds now "
+                f"(changed: {', '.join(changed) or 'the entry is gone'}): move the folder away to run it with the "
+                "current config, or give the config it ran with"
+            )
         if not recorded:
             continue
         if (run_dir / "result.json").exists() and is_finished(json.loads((run_dir / "result.json").read_text()), spec):
@@ -342,7 +385,12 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
 
     restore_folders(run_dir)
     checkpoint = trusted_checkpoint(run_dir)
-    state = (read_state(run_dir, checkpoint) if checkpoint else None) or {"train_seconds": 0.0, "curve": [], "episodes": []}
+    state = (read_state(run_dir, checkpoint) if checkpoint else None) or {
+        "train_seconds": 0.0,
+        "curve": [],
+        "episodes": [],
+        "hyperparams": run_hyperparams(spec),  # a resumed run keeps what it started with (None: not recorded then)
+    }
     # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the sessions that
     # ran it: what a user waits for. Time after the last checkpoint of a killed session is not counted. A run
     # resumed from a checkpoint made before wall-clock was recorded has none (None), not a partial figure.
@@ -525,6 +573,8 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         "peak_memory_mb": round(peak_memory_mb(), 1),
         # Algorithms without a Q-critic (PPO, A2C...) report their value loss in the critic-loss panel.
         "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
+        # The config entry it trained with (``run_hyperparams``; None for a run started before it was recorded).
+        "hyperparams": state.get("hyperparams"),
     }
     result["wall_seconds"] = wall_seconds()
     write_json_atomically(result_path, result)  # curve.csv and episodes.csv: written by the last save_checkpoint()

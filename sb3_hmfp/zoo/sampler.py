@@ -55,9 +55,10 @@ def sample_hmfp_params(trial: optuna.Trial, n_actions: int, n_envs: int, additio
     """
     Sample HMFP hyperparameters: the PPO part, the off-policy part, the trust region on the DPG step (a target KL,
     from a coefficient of :data:`TRUST_REGION_START_COEF`, or none), LayerNorm critics, the Q target's discount
-    (``off_policy_gamma``: PPO's ``gamma`` or rl-zoo's off-policy 0.98) and acting with an average of the policy's
-    weights (``averaged_policy_tau``, or none), and a distributional critic as TQC's (``n_quantiles``, with how many of
-    each network's top quantiles the Q target drops, or none). Every sampled config is valid: the PPO minibatch never exceeds ``n_steps * n_envs`` (its range depends on the sampled ``n_steps``).
+    (``off_policy_gamma``: PPO's ``gamma`` or rl-zoo's off-policy 0.98), acting with an average of the policy's
+    weights (``averaged_policy_tau``, or none) and a distributional critic as TQC's (``n_quantiles``, with how many of
+    each network's top quantiles the Q target drops, or none). Every sampled config is valid: the PPO minibatch
+    never exceeds ``n_steps * n_envs`` (its range depends on the sampled ``n_steps``).
 
     :param trial: the Optuna trial
     :param n_actions: action dimension (unused: HMFP explores with its Gaussian policy)
@@ -99,7 +100,8 @@ def sample_hmfp_params(trial: optuna.Trial, n_actions: int, n_envs: int, additio
         "n_quantiles": trial.suggest_categorical("n_quantiles", [0, 25]),
     }
     if sampled["n_quantiles"]:
-        sampled["top_quantiles_to_drop_per_net"] = trial.suggest_categorical("top_quantiles_to_drop_per_net", [0, 2, 5])
+        drop = trial.suggest_categorical("top_quantiles_to_drop_per_net", [0, 2, 5])
+        sampled["top_quantiles_to_drop_per_net"] = drop
     hyperparams = convert_hmfp_params(sampled)
     for name in ("gamma", "n_steps", "batch_size", "off_policy_batch_size"):
         trial.set_user_attr(name, hyperparams[name])
