@@ -332,6 +332,24 @@ def test_report_rebuilds_from_the_committed_files_alone(tiny_benchmark, tmp_path
         assert (clone / name).exists(), name
 
 
+def test_a_finished_run_being_extended_is_reported_unfinished(tiny_benchmark, tmp_path):
+    # Extended to a larger budget, a run keeps its old result.json until it finishes again, while its checkpoints
+    # (and the committed curve.csv) go beyond it: the report must not count the old result as the new budget's.
+    clone = tmp_path / "clone"
+    clone.mkdir()
+    (clone / "meta.json").write_text((tiny_benchmark / "meta.json").read_text())
+    for run in ["hmfp_seed0", "hmfp_seed1", "ppo_seed0", "ppo_seed1"]:
+        shutil.copytree(tiny_benchmark / run, clone / run, ignore=shutil.ignore_patterns("checkpoint*", "best*", "zoo"))
+    curve = (clone / "hmfp_seed0" / "curve.csv").read_text().splitlines()
+    last = curve[-1].split(",")
+    last[0] = str(int(last[0]) + 1024)  # one more evaluation, beyond the result's steps
+    (clone / "hmfp_seed0" / "curve.csv").write_text("\n".join([*curve, ",".join(last)]) + "\n")
+    benchmark_main(["report", str(clone)])
+    report = (clone / "report.md").read_text()
+    assert "| hmfp_seed0 (unfinished) |" in report and "| hmfp_seed1 |" in report
+    assert "| hmfp | 1/2 |" in table_of(report)
+
+
 def test_run_from_before_wall_clock_was_recorded_shows_none_not_a_partial_figure(tiny_benchmark, tmp_path):
     # A folder made before wall-clock was recorded: no wall_seconds in results, curves or checkpoints.
     old = tmp_path / "old"

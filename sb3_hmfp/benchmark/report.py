@@ -30,7 +30,10 @@ def iqm_interval(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[f
 
 
 def load_runs(folder: pathlib.Path) -> dict[str, list[dict]]:
-    """Every run of the folder, grouped by algorithm: finished runs' results, or the curves so far."""
+    """
+    Every run of the folder, grouped by algorithm: finished runs' results, or the curves so far (also for a run
+    whose ``result.json`` its curve has gone beyond: one being extended to a larger budget).
+    """
     meta = json.loads((folder / "meta.json").read_text())
     runs: dict[str, list[dict]] = {}
     for name in meta["runs"]:
@@ -42,6 +45,10 @@ def load_runs(folder: pathlib.Path) -> dict[str, list[dict]]:
         entry = {"name": name, "result": None, "state": state}
         if (run_dir / "result.json").exists():
             entry["result"] = json.loads((run_dir / "result.json").read_text())
+        curve = (state or {}).get("curve") or []
+        if entry["result"] is not None and curve and curve[-1]["timesteps"] > entry["result"]["timesteps"]:
+            # A finished run being extended to a larger budget: its result is of the old one, and it is unfinished.
+            entry["result"] = None
         if entry["result"] is None and entry["state"] is None:
             continue
         runs.setdefault(algo, []).append(entry)
