@@ -206,3 +206,14 @@ def test_benchmark_refuses_a_run_made_with_another_config_entry(finished_benchma
     monkeypatch.setattr(cli, "DEFAULT_HYPERPARAMS", DEFAULT_HYPERPARAMS)  # the entry it ran with: it goes on
     benchmark_main(args)
     assert json.loads((run_dir / "result.json").read_text())["hyperparams"] == result["hyperparams"]
+
+
+def test_a_folder_of_another_protocol_is_refused_as_such_before_its_runs_are_looked_at(finished_benchmark, tmp_path):
+    # Its runs are not this command's to resume or extend: the refusal names the protocol, not their checkpoints.
+    folder = tmp_path / "bench"
+    shutil.copytree(finished_benchmark, folder)
+    shutil.rmtree(folder / "hmfp_seed0" / "checkpoint")
+    other = [*TINY_RUN, "--output", str(folder)]
+    other[other.index("--eval-freq") + 1] = "256"
+    with pytest.raises(SystemExit, match=r"holds a benchmark made by a different command \(eval_freq: 512 there, 256 here\)"):
+        benchmark_main(other)

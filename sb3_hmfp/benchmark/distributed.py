@@ -18,7 +18,7 @@ import pathlib
 import time
 
 from sb3_hmfp.benchmark.runner import RUN_FILES, RunSpec, check_resumable, run
-from sb3_hmfp.benchmark.suite import check_folder, spec_from_dict
+from sb3_hmfp.benchmark.suite import check_folder, check_protocol, spec_from_dict
 from sb3_hmfp.zoo.cli import UsageError, with_psycopg_driver
 
 #: Seconds between a running trial's heartbeats, and after which a silent one counts as failed.
@@ -136,6 +136,7 @@ def run_worker(
 
     folder = pathlib.Path(folder)
     store = artifact_store(artifact_location(storage, artifacts))
+    check_protocol(folder, specs)
     check_resumable(folder, specs)
     check_folder(folder, specs, command)
     by_name = {spec.name: spec for spec in specs}

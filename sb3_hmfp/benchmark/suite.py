@@ -239,6 +239,30 @@ def folder_lock(folder: pathlib.Path) -> Iterator[None]:
         os.close(descriptor)  # closing releases the lock
 
 
+def check_protocol(folder: pathlib.Path, specs: list[RunSpec], meta: dict | None = None) -> dict:
+    """
+    The protocol of ``specs``, checked against the one the folder's ``meta.json`` (or ``meta``) records.
+
+    :raises UsageError: when the folder holds a benchmark made under another protocol
+    """
+    protocol = {key: getattr(specs[0], key) for key in PROTOCOL_KEYS}
+    meta_path = folder / "meta.json"
+    if meta is None and meta_path.exists():
+        meta = json.loads(meta_path.read_text())
+    if meta is not None:
+        differences = [
+            f"{key}: {meta['protocol'].get(key)!r} there, {value!r} here"
+            for key, value in protocol.items()
+            if meta["protocol"].get(key) != value
+        ]
+        if differences:
+            raise UsageError(
+                f"{folder} holds a benchmark made by a different command ({'; '.join(differences)}); "
+                "use another --output folder"
+            )
+    return protocol
+
+
 def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> dict:
     """
     Create or re-open the benchmark folder's ``meta.json`` and add this command to it, under the folder's lock
@@ -247,7 +271,7 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
 
     :raises UsageError: when the folder holds a benchmark made under another protocol
     """
-    protocol = {key: getattr(specs[0], key) for key in PROTOCOL_KEYS}
+    protocol = check_protocol(folder, specs)
     entry = {
         "command": command,
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
@@ -262,16 +286,7 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
     with folder_lock(folder):
         if meta_path.exists():
             meta = json.loads(meta_path.read_text())
-            differences = [
-                f"{key}: {meta['protocol'].get(key)!r} there, {value!r} here"
-                for key, value in protocol.items()
-                if meta["protocol"].get(key) != value
-            ]
-            if differences:
-                raise UsageError(
-                    f"{folder} holds a benchmark made by a different command ({'; '.join(differences)}); "
-                    "use another --output folder"
-                )
+            check_protocol(folder, specs, meta)  # again inside the lock: the file may have changed meanwhile
         else:
             meta = {"protocol": protocol, "commands": []}
         meta["commands"].append(entry)
@@ -339,6 +354,7 @@ def run_suite(
     :return: the runs' results
     """
     folder = pathlib.Path(folder)
+    check_protocol(folder, specs)  # first: another protocol's runs are not this one's to resume
     check_resumable(folder, specs)
     check_folder(folder, specs, command or " ".join(sys.argv))
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=n_jobs)
