@@ -214,15 +214,6 @@ def run_hyperparams(spec: RunSpec) -> dict | None:
     return None if entry is None else json.loads(json.dumps(entry, sort_keys=True, default=str))
 
 
-def recorded_hyperparams(run_dir: pathlib.Path) -> dict | None:
-    """The config entry a run's result, else its newest checkpoint, says it trained with (None: none recorded)."""
-    result_path = run_dir / "result.json"
-    if result_path.exists():
-        return json.loads(result_path.read_text()).get("hyperparams")
-    state = read_state(run_dir)
-    return None if state is None else state.get("hyperparams")
-
-
 def check_resumable(folder: pathlib.Path, specs: list) -> None:
     """
     Refuse, before anything runs, a run that cannot go on as asked:
@@ -241,9 +232,13 @@ def check_resumable(folder: pathlib.Path, specs: list) -> None:
     for spec in specs:
         run_dir = folder / spec.name
         recorded = [name for name in RUN_FILES if (run_dir / name).exists()]
-        if not recorded and not has_checkpoint(run_dir):
+        checkpointed = has_checkpoint(run_dir)
+        if not recorded and not checkpointed:
             continue
-        trained_with = recorded_hyperparams(run_dir)
+        result_path = run_dir / "result.json"
+        result = json.loads(result_path.read_text()) if result_path.exists() else None
+        # The entry it trained with: its result's, else its newest checkpoint's (None: a run from before it was recorded).
+        trained_with = (result if result is not None else read_state(run_dir) or {}).get("hyperparams")
         current = run_hyperparams(spec) if trained_with is not None else None
         if trained_with is not None and trained_with != current:
             now = current or {}
@@ -253,11 +248,7 @@ def check_resumable(folder: pathlib.Path, specs: list) -> None:
                 f"(changed: {', '.join(changed) or 'the entry is gone'}): move the folder away to run it with the "
                 "current config, or give the config it ran with"
             )
-        if not recorded:
-            continue
-        if (run_dir / "result.json").exists() and is_finished(json.loads((run_dir / "result.json").read_text()), spec):
-            continue
-        if has_checkpoint(run_dir):
+        if not recorded or checkpointed or (result is not None and is_finished(result, spec)):
             continue
         raise UsageError(
             f"{run_dir} holds results ({', '.join(recorded)}) but no checkpoint to go on from (checkpoints are "

@@ -239,13 +239,18 @@ def folder_lock(folder: pathlib.Path) -> Iterator[None]:
         os.close(descriptor)  # closing releases the lock
 
 
+def protocol_of(specs: list[RunSpec]) -> dict:
+    """What ``specs`` must share with the runs of a folder they join (``PROTOCOL_KEYS``)."""
+    return {key: getattr(specs[0], key) for key in PROTOCOL_KEYS}
+
+
 def check_protocol(folder: pathlib.Path, specs: list[RunSpec], meta: dict | None = None) -> dict:
     """
     The protocol of ``specs``, checked against the one the folder's ``meta.json`` (or ``meta``) records.
 
     :raises UsageError: when the folder holds a benchmark made under another protocol
     """
-    protocol = {key: getattr(specs[0], key) for key in PROTOCOL_KEYS}
+    protocol = protocol_of(specs)
     meta_path = folder / "meta.json"
     if meta is None and meta_path.exists():
         meta = json.loads(meta_path.read_text())
@@ -271,7 +276,7 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
 
     :raises UsageError: when the folder holds a benchmark made under another protocol
     """
-    protocol = check_protocol(folder, specs)
+    protocol = protocol_of(specs)  # checked against the folder's inside the lock
     entry = {
         "command": command,
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
@@ -286,7 +291,7 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
     with folder_lock(folder):
         if meta_path.exists():
             meta = json.loads(meta_path.read_text())
-            check_protocol(folder, specs, meta)  # again inside the lock: the file may have changed meanwhile
+            check_protocol(folder, specs, meta)  # inside the lock: another command may have just written it
         else:
             meta = {"protocol": protocol, "commands": []}
         meta["commands"].append(entry)

@@ -444,8 +444,9 @@ class HMFP(PPO):
             problems.append(f"action space {one_line(loaded.action_space)} (the model's: {one_line(self.action_space)})")
         if self.env is not None and loaded.n_envs != self.n_envs:
             problems.append(f"n_envs={loaded.n_envs} (the model's env has {self.n_envs})")
-        if _q_target_of(loaded) != _q_target_of(previous):
-            problems.append(f"{_q_target_of(loaded)} (the model's: {_q_target_of(previous)})")
+        loaded_target, model_target = _q_target_of(loaded), _q_target_of(previous)
+        if loaded_target != model_target:
+            problems.append(f"{loaded_target} (the model's: {model_target})")
         if problems:
             self.replay_buffer = previous
             raise ValueError(f"{path} is a replay buffer for another setting: {'; '.join(problems)}")
