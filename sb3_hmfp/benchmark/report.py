@@ -6,7 +6,7 @@ import pathlib
 
 import numpy as np
 
-from sb3_hmfp.benchmark.runner import read_state
+from sb3_hmfp.benchmark.runner import read_result, read_state
 
 #: How far apart (max / min) the machine speeds of a folder's commands may be before the report says that its
 #: wall-clock figures may not compare across commands: below the 2.8x between two machines of one CPU model name.
@@ -42,9 +42,7 @@ def load_runs(folder: pathlib.Path) -> dict[str, list[dict]]:
         state = read_state(run_dir)
         if state is None and (run_dir / "curve.csv").exists():  # a clone: checkpoints are not committed
             state = {"curve": read_csv(run_dir / "curve.csv"), "episodes": read_csv(run_dir / "episodes.csv")}
-        entry = {"name": name, "result": None, "state": state}
-        if (run_dir / "result.json").exists():
-            entry["result"] = json.loads((run_dir / "result.json").read_text())
+        entry = {"name": name, "result": read_result(run_dir), "state": state}
         curve = (state or {}).get("curve") or []
         if entry["result"] is not None and curve and curve[-1]["timesteps"] > entry["result"]["timesteps"]:
             # A finished run being extended to a larger budget: its result is of the old one, and it is unfinished.

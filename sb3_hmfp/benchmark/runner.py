@@ -235,8 +235,7 @@ def check_resumable(folder: pathlib.Path, specs: list) -> None:
         checkpointed = has_checkpoint(run_dir)
         if not recorded and not checkpointed:
             continue
-        result_path = run_dir / "result.json"
-        result = json.loads(result_path.read_text()) if result_path.exists() else None
+        result = read_result(run_dir)
         # The entry it trained with: its result's, else its newest checkpoint's (None: a run from before it was recorded).
         trained_with = (result if result is not None else read_state(run_dir) or {}).get("hyperparams")
         current = run_hyperparams(spec) if trained_with is not None else None
@@ -263,6 +262,12 @@ def restore_folders(run_dir: pathlib.Path) -> None:
         current, old = run_dir / name, run_dir / (name + ".old")
         if not current.exists() and old.exists():
             old.rename(current)
+
+
+def read_result(run_dir: pathlib.Path) -> dict | None:
+    """What the run's ``result.json`` holds (None: the run has not finished)."""
+    path = run_dir / "result.json"
+    return json.loads(path.read_text()) if path.exists() else None
 
 
 def read_best(run_dir: pathlib.Path) -> dict | None:
@@ -368,11 +373,9 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
     th.set_num_threads(1)
     run_dir = pathlib.Path(folder) / spec.name
     run_dir.mkdir(parents=True, exist_ok=True)
-    result_path = run_dir / "result.json"
-    if result_path.exists():
-        result = json.loads(result_path.read_text())
-        if is_finished(result, spec):
-            return result
+    result = read_result(run_dir)
+    if result is not None and is_finished(result, spec):
+        return result
 
     restore_folders(run_dir)
     checkpoint = trusted_checkpoint(run_dir)
@@ -568,7 +571,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         "hyperparams": state.get("hyperparams"),
     }
     result["wall_seconds"] = wall_seconds()
-    write_json_atomically(result_path, result)  # curve.csv and episodes.csv: written by the last save_checkpoint()
+    write_json_atomically(run_dir / "result.json", result)  # curve.csv and episodes.csv: written by the last save_checkpoint()
     progress("finished")
     model.get_env().close()
     eval_env.close()
