@@ -2,7 +2,7 @@
 # Which algorithm walks first on this machine: HMFP against rl-zoo's shipped BipedalWalker-v3 configs of PPO, DDPG,
 # SAC and TQC (3 seeds each), and TD3 and CrossQ (one seed each), at 60 minutes of training wall-clock per run,
 # two runs side by side with one torch thread each (benchmarks/results/BipedalWalker-v3-equal-compute).
-# Every run gets the same 5M-step budget, so that the time budget is what ends it. About 21 run-hours in all:
+# Every run gets the same 5M-step budget, so that the time budget is what ends it. About 18 run-hours in all:
 # started again, it resumes unfinished runs from their last checkpoint and skips finished ones.
 # Usage, from the repository root:  bash benchmarks/walker_equal_compute.sh
 set -euo pipefail
