@@ -69,8 +69,17 @@ CASES: dict[str, tuple[Any, dict[str, Any]]] = {
     "paper": (pendulum, {}),
     "td3_options": (
         lambda: VecNormalize(pendulum(), norm_reward=False),
-        dict(n_critics=2, policy_delay=2, target_policy_noise=0.2, target_noise_clip=0.5, tau=0.02, off_policy_gamma=0.98,
-             off_policy_max_grad_norm=10.0, actor_learning_rate=5e-4, critic_learning_rate=1e-3),
+        dict(
+            n_critics=2,
+            policy_delay=2,
+            target_policy_noise=0.2,
+            target_noise_clip=0.5,
+            tau=0.02,
+            off_policy_gamma=0.98,
+            off_policy_max_grad_norm=10.0,
+            actor_learning_rate=5e-4,
+            critic_learning_rate=1e-3,
+        ),
     ),
     "quantile_critic": (
         pendulum,
@@ -84,7 +93,10 @@ CASES: dict[str, tuple[Any, dict[str, Any]]] = {
     "gsde": (pendulum, dict(use_sde=True, policy_kwargs=policy_kwargs(log_std_init=-1.0))),
     "cnn_policy": (
         image_env,
-        dict(policy="CnnPolicy", policy_kwargs=dict(net_arch=dict(pi=[16], vf=[16], qf=[16]), features_extractor_kwargs=dict(features_dim=32))),
+        dict(
+            policy="CnnPolicy",
+            policy_kwargs=dict(net_arch=dict(pi=[16], vf=[16], qf=[16]), features_extractor_kwargs=dict(features_dim=32)),
+        ),
     ),
     "multi_input_policy": (lambda: pendulum(wrapper=DictObsWrapper), dict(policy="MultiInputPolicy")),
 }
@@ -99,11 +111,27 @@ def train(case: str) -> HMFP:
 
 
 def train_from_ppo() -> HMFP:
-    ppo = PPO("MlpPolicy", pendulum(), n_steps=64, batch_size=32, n_epochs=2, seed=0, device="cpu",
-              policy_kwargs=dict(net_arch=dict(pi=[16, 16], vf=[16, 16])))
+    ppo = PPO(
+        "MlpPolicy",
+        pendulum(),
+        n_steps=64,
+        batch_size=32,
+        n_epochs=2,
+        seed=0,
+        device="cpu",
+        policy_kwargs=dict(net_arch=dict(pi=[16, 16], vf=[16, 16])),
+    )
     ppo.learn(256)
-    model = HMFP.from_ppo(ppo, device="cpu", seed=0, learning_starts=128, n_off_policy_updates=16, off_policy_batch_size=32,
-                          critic_warmup_updates=16, policy_kwargs=dict(net_arch=dict(qf=[32, 32])))
+    model = HMFP.from_ppo(
+        ppo,
+        device="cpu",
+        seed=0,
+        learning_starts=128,
+        n_off_policy_updates=16,
+        off_policy_batch_size=32,
+        critic_warmup_updates=16,
+        policy_kwargs=dict(net_arch=dict(qf=[32, 32])),
+    )
     return model.learn(TIMESTEPS, reset_num_timesteps=False)
 
 
