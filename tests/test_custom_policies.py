@@ -4,6 +4,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
+from models import SMALL, off_policy_phase
 from stable_baselines3 import PPO
 from stable_baselines3.common.envs import FakeImageEnv
 from stable_baselines3.common.policies import ActorCriticPolicy
@@ -12,8 +13,6 @@ from torch import nn
 
 from sb3_hmfp import HMFP
 from sb3_hmfp.hmfp.policies import HMFPPolicy, hmfp_policy_class
-
-SMALL = dict(n_steps=64, batch_size=32, n_epochs=2, learning_starts=64, off_policy_batch_size=32, n_off_policy_updates=4)
 
 
 # SB3's documentation, "Advanced Example" of custom policies (custom actor and value networks), as written there.
@@ -121,7 +120,7 @@ def test_the_dpg_step_moves_the_users_actor_but_not_its_value_branch():
     model.learn(128)  # fills the buffer past learning_starts
     actor = [p.detach().clone() for p in model.policy.mlp_extractor.shared.parameters()]
     value = [p.detach().clone() for p in model.policy.mlp_extractor.value_layer.parameters()]
-    model._train_off_policy()
+    off_policy_phase(model)
     assert any(not th.equal(a, p) for a, p in zip(actor, model.policy.mlp_extractor.shared.parameters()))
     assert all(th.equal(v, p) for v, p in zip(value, model.policy.mlp_extractor.value_layer.parameters()))
 
@@ -144,7 +143,7 @@ def test_cnn_policy_value_features_move_only_when_shared_on_purpose(share):
     assert model.policy.share_features_extractor is share  # separate extractors unless asked
     model.learn(128)
     value_features = [p.detach().clone() for p in model.policy.vf_features_extractor.parameters()]
-    model._train_off_policy()
+    off_policy_phase(model)
     moved = any(not th.equal(v, p) for v, p in zip(value_features, model.policy.vf_features_extractor.parameters()))
     assert moved is share
 
@@ -211,11 +210,11 @@ def test_from_ppo_warms_the_new_critic_up_before_it_steers_the_actor():
     model.learn(512, reset_num_timesteps=False)  # fills the buffer; PPO's epochs and the critic train
     actor = [p.detach().clone() for p in model.policy.deterministic_actor_parameters()]
     critic = [p.detach().clone() for p in model.policy.critic.parameters()]
-    model._train_off_policy()  # a whole phase inside the warm-up: the critic moves, the actor does not
+    off_policy_phase(model)  # a whole phase inside the warm-up: the critic moves, the actor does not
     assert all(th.equal(a, b) for a, b in zip(actor, model.policy.deterministic_actor_parameters()))
     assert not all(th.equal(a, b) for a, b in zip(critic, model.policy.critic.parameters()))
     model._n_off_policy_updates = model.critic_warmup_updates  # warm-up over: the next phase moves the actor
-    model._train_off_policy()
+    off_policy_phase(model)
     assert not all(th.equal(a, b) for a, b in zip(actor, model.policy.deterministic_actor_parameters()))
 
 

@@ -6,13 +6,15 @@ import zipfile
 import numpy as np
 import pytest
 import torch as th
+from models import SMALL as SMALL_MODEL
+from models import critic_step
 from stable_baselines3.common.buffers import NStepReplayBuffer
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
 
 from sb3_hmfp import HMFP
 
-SMALL = dict(n_steps=64, batch_size=32, n_epochs=1, learning_starts=64, off_policy_batch_size=32, n_off_policy_updates=4)
+SMALL = dict(SMALL_MODEL, n_epochs=1)
 
 
 @pytest.mark.parametrize(
@@ -74,7 +76,7 @@ def test_n_step_buffer_gives_the_q_target_its_discounts(n_step, off_policy_gamma
         expected = sum(
             th.nn.functional.mse_loss(q, target) for q in model.policy.critic(batch.observations, batch.actions)
         ).item()
-    assert model._update_critic(batch) == pytest.approx(expected, rel=1e-6)
+    assert critic_step(model, batch) == pytest.approx(expected, rel=1e-6)
 
 
 def test_n_step_returns_survive_save_and_load(tmp_path):
@@ -205,6 +207,7 @@ def test_actor_weight_zero_skips_the_actor_step(monkeypatch):
     def no_actor_step(*args, **kwargs):
         raise AssertionError("the off-policy actor step ran with off_policy_actor_weight=0")
 
-    monkeypatch.setattr(model, "_update_actor", no_actor_step)
+    monkeypatch.setattr(model.critic_update, "actor_q", no_actor_step)
+    monkeypatch.setattr(model.policy.actor_optimizer, "step", no_actor_step)
     model.learn(256)
     assert model._n_off_policy_updates > 0  # the critic was trained

@@ -1,10 +1,11 @@
-"""The off-policy update (paper steps 8-12) and the on-policy step's equivalence with SB3's PPO."""
+"""HMFP.train's loop (paper steps 5-12): the off-policy updates, their options, and the PPO step beside them."""
 
 import copy
 
 import numpy as np
 import pytest
 import torch as th
+from models import PPO_PARAMS, actor_step, critic_step, filled_model, off_policy_phase, snapshot
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
@@ -12,21 +13,6 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from sb3_hmfp import HMFP
-
-PPO_PARAMS = dict(n_steps=64, batch_size=16, n_epochs=3, learning_rate=1e-3, gamma=0.99, clip_range=0.2, seed=0)
-
-
-def filled_model(**kwargs) -> HMFP:
-    """An HMFP model on Pendulum whose replay buffer holds one rollout (no update done yet)."""
-    params = dict(PPO_PARAMS, n_off_policy_updates=0, learning_starts=0, off_policy_batch_size=32, buffer_size=1000)
-    params.update(kwargs)
-    model = HMFP("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=2, seed=0), **params)
-    model.learn(64 * 2)
-    return model
-
-
-def snapshot(parameters) -> list[th.Tensor]:
-    return [p.detach().clone() for p in parameters]
 
 
 @pytest.mark.parametrize("policy_delay", [1, 2])
@@ -36,7 +22,7 @@ def test_targets_move_by_exactly_the_polyak_step(policy_delay):
     policy = model.policy
     critic_target_before = snapshot(policy.critic_target.parameters())
     actor_target_before = snapshot(policy.actor_target.parameters())
-    model._train_off_policy()
+    off_policy_phase(model)
     pairs = [
         (critic_target_before, policy.critic.parameters(), policy.critic_target.parameters()),
         (actor_target_before, policy.deterministic_actor_parameters(), policy.actor_target.parameters()),
@@ -53,7 +39,7 @@ def test_targets_wait_for_the_policy_delay():
     model.n_off_policy_updates = 1
     critic_target_before = snapshot(model.policy.critic_target.parameters())
     actor_before = snapshot(model.policy.deterministic_actor_parameters())
-    model._train_off_policy()
+    off_policy_phase(model)
     for old, new in zip(critic_target_before, model.policy.critic_target.parameters()):
         assert th.equal(old, new)
     for old, new in zip(actor_before, model.policy.deterministic_actor_parameters()):
@@ -69,7 +55,7 @@ def test_actor_step_changes_the_ppo_actor_and_raises_q_on_its_batch():
     action_net_before = policy.action_net.weight.detach().clone()
     value_net_before = policy.value_net.weight.detach().clone()
     log_std_before = policy.log_std.detach().clone()
-    model._update_actor(batch.observations)
+    actor_step(model, batch)
     with th.no_grad():
         q_after = policy.critic.q1_forward(batch.observations, policy.critic_action(batch.observations)).mean()
     assert q_after > q_before
@@ -79,17 +65,25 @@ def test_actor_step_changes_the_ppo_actor_and_raises_q_on_its_batch():
     assert th.equal(policy.log_std, log_std_before)
 
 
-def test_actor_step_computes_no_critic_weight_gradients_and_restores_frozen_flags():
+def test_actor_step_differentiates_through_the_critic_without_training_it_and_restores_frozen_flags(monkeypatch):
     model = filled_model()
     policy = model.policy
     frozen = policy.critic.q_networks[0][0].bias
     frozen.requires_grad_(False)  # a user's choice, which the actor step must leave as it was
-    policy.critic.optimizer.zero_grad(set_to_none=True)
-    batch = model.replay_buffer.sample(64)
-    model._update_actor(batch.observations)
-    # Q_phi is differentiated through, not trained: its weights got no gradient; the actor's did.
-    assert all(parameter.grad is None for parameter in policy.critic.parameters())
-    assert all(parameter.grad is not None for parameter in policy.action_net.parameters())
+    seen = []
+    actor_q = model.critic_update.actor_q
+    monkeypatch.setattr(
+        model.critic_update,
+        "actor_q",
+        lambda critic, obs, actions: (
+            seen.append([p.requires_grad for p in critic.parameters()]) or actor_q(critic, obs, actions)
+        ),
+    )
+    actor_before = snapshot(policy.action_net.parameters())
+    actor_step(model, model.replay_buffer.sample(64))
+    # Q_phi is differentiated through, not trained: no weight of it needs a gradient in the actor's objective.
+    assert seen == [[False] * len(list(policy.critic.parameters()))]
+    assert not all(th.equal(a, b) for a, b in zip(actor_before, policy.action_net.parameters()))
     assert not frozen.requires_grad
     assert all(p.requires_grad for p in policy.critic.parameters() if p is not frozen)
 
@@ -107,7 +101,7 @@ def test_critic_step_lowers_the_td_error_on_its_batch():
             return float(((model.policy.critic(batch.observations, batch.actions)[0] - target) ** 2).mean())
 
     before = td_error()
-    model._update_critic(batch)
+    critic_step(model, batch)
     assert td_error() < before
 
 
@@ -115,7 +109,7 @@ def test_off_policy_updates_wait_for_learning_starts():
     model = filled_model(learning_starts=10_000)
     model.n_off_policy_updates = 8
     critic_before = snapshot(model.policy.critic.parameters())
-    model._train_off_policy()
+    off_policy_phase(model)
     assert model._n_off_policy_updates == 0
     assert all(th.equal(a, b) for a, b in zip(critic_before, model.policy.critic.parameters()))
 
@@ -157,12 +151,12 @@ def test_the_ppo_step_after_off_policy_updates_is_sb3_ppos_step():
     # off-policy updates leave behind would shrink PPO's next minibatch steps.
     hmfp = filled_model(n_off_policy_updates=4)
     hmfp._current_progress_remaining = 1.0
-    hmfp._train_off_policy()
+    off_policy_phase(hmfp)
     assert hmfp._n_off_policy_updates >= 4
     assert all(p.grad is None or not p.grad.any() for p in hmfp.policy.critic.parameters())
     hmfp.policy.optimizer = type(hmfp.policy.optimizer)(hmfp.policy.optimizer.param_groups[0]["params"], lr=1e-3, eps=1e-5)
     ppo = _ppo_twin(hmfp)
-    for model, step in ((hmfp, hmfp._train_on_policy), (ppo, ppo.train)):
+    for model, step in ((hmfp, lambda: PPO.train(hmfp)), (ppo, ppo.train)):
         model._current_progress_remaining = 1.0
         np.random.seed(123)
         th.manual_seed(123)
@@ -192,9 +186,9 @@ def test_targets_copy_batch_norm_statistics(reloaded, tmp_path):
         model.set_logger(configure(None, []))
     model._current_progress_remaining = 1.0
     if not reloaded:  # (a loaded model has no rollout; the off-policy forward passes move the statistics too)
-        model._train_on_policy()
+        PPO.train(model)
     model.n_off_policy_updates = 2
-    model._train_off_policy()
+    off_policy_phase(model)
     pairs = [
         (model.policy.critic.features_extractor, model.policy.critic_target.features_extractor),
         (model.policy.pi_features_extractor, model.policy.actor_target.features_extractor),
@@ -217,6 +211,90 @@ def test_ppo_optimizer_covers_exactly_the_actor_and_value_head():
 def test_twin_critics_and_target_smoothing_run():
     model = filled_model(n_critics=2, target_policy_noise=0.2, target_noise_clip=0.5, policy_delay=2)
     model.n_off_policy_updates = 4
-    model._train_off_policy()
+    off_policy_phase(model)
     assert len(model.policy.critic.q_networks) == 2
     assert model._n_off_policy_updates == 4
+
+
+def total_grad_norm(parameters) -> float:
+    return float(th.norm(th.stack([p.grad.norm() for p in parameters if p.grad is not None])))
+
+
+def test_off_policy_max_grad_norm_clips_both_steps(monkeypatch):
+    def norms_at_each_step(model) -> dict[str, list[float]]:
+        norms: dict[str, list[float]] = {}
+        for name, optimizer, parameters in (
+            ("critic", model.policy.critic.optimizer, lambda: model.policy.critic.parameters()),
+            ("actor", model.policy.actor_optimizer, model.policy.deterministic_actor_parameters),
+        ):
+            step = optimizer.step
+
+            def recording_step(*args, name=name, step=step, parameters=parameters, **kwargs):
+                norms.setdefault(name, []).append(total_grad_norm(parameters()))
+                return step(*args, **kwargs)
+
+            monkeypatch.setattr(optimizer, "step", recording_step)
+        off_policy_phase(model, updates=2)
+        return norms
+
+    clipped = norms_at_each_step(filled_model(off_policy_max_grad_norm=1e-3))
+    assert len(clipped["critic"]) == 2 and len(clipped["actor"]) == 2
+    assert max(clipped["critic"] + clipped["actor"]) <= 1e-3 * (1 + 1e-4)
+    unclipped = norms_at_each_step(filled_model())
+    assert min(unclipped["critic"]) > 1e-3  # so the bound above did something
+
+
+def test_learning_rate_schedules_reach_the_off_policy_optimisers():
+    model = filled_model(
+        actor_learning_rate=lambda progress: 1e-3 * progress, critic_learning_rate=lambda progress: 4e-3 * progress
+    )
+    model._current_progress_remaining = 0.25
+    off_policy_phase(model, updates=2)
+    assert model.policy.actor_optimizer.param_groups[0]["lr"] == pytest.approx(2.5e-4)
+    assert model.policy.critic.optimizer.param_groups[0]["lr"] == pytest.approx(1e-3)
+
+
+@pytest.mark.parametrize("mu_bound", ["tanh", "none"])
+def test_mu_bound_decides_the_action_the_actor_step_asks_q_about(mu_bound, monkeypatch):
+    model = filled_model(mu_bound=mu_bound)
+    batch = model.replay_buffer.sample(32)
+    observations = batch.observations
+    # Push the actor's mean out of bounds, so that the bounds make a difference.
+    with th.no_grad():
+        model.policy.action_net.bias.fill_(5.0)
+    seen = []
+    q1 = model.policy.critic.q1_forward
+    monkeypatch.setattr(
+        model.policy.critic, "q1_forward", lambda obs, actions: seen.append(actions.detach()) or q1(obs, actions)
+    )
+    actor_step(model, batch)
+    with th.no_grad():
+        scaled = model.policy._mean_to_critic_scale(model.policy._online_deterministic_actor()(observations))
+    # (the step moved the actor a little since; compare with a tolerance)
+    expected = th.tanh(scaled) if mu_bound == "tanh" else scaled
+    assert th.allclose(seen[0], expected, atol=0.05)
+    assert bool(seen[0].abs().max() > 1.0) == (mu_bound == "none")
+
+
+class ModeRecorder(th.nn.Module):
+    """A dropout layer that records, per module that owns it, whether it ran in training mode."""
+
+    def __init__(self, name: str, record: dict):
+        super().__init__()
+        self.name, self.record, self.dropout = name, record, th.nn.Dropout(0.1)
+
+    def forward(self, x):
+        self.record.setdefault(self.name, set()).add(self.training)
+        return self.dropout(x)
+
+
+def test_online_networks_train_and_targets_evaluate_in_the_off_policy_update():
+    model = filled_model(n_off_policy_updates=0)
+    record: dict = {}
+    model.policy.critic.q_networks[0].insert(0, ModeRecorder("critic", record))
+    model.policy.critic_target.q_networks[0].insert(0, ModeRecorder("critic_target", record))
+    model.policy.actor_target.policy_net.insert(0, ModeRecorder("actor_target", record))
+    model.policy.mlp_extractor.policy_net.insert(0, ModeRecorder("actor", record))
+    model.policy.set_training_mode(False)
+    off_policy_phase(model, updates=2)
+    assert record == {"critic": {True}, "critic_target": {False}, "actor_target": {False}, "actor": {True}}

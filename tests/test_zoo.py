@@ -90,7 +90,7 @@ def test_train_writes_rl_zoo_layout_enjoy_evaluates_and_i_continues(tmp_path, mo
     ]:
         assert (run / name).exists(), name
     config = dict(yaml.load((run / "Pendulum-v1" / "config.yml").read_text(), Loader=yaml.UnsafeLoader))
-    assert config["n_off_policy_updates"] == 8 and config["critic_learning_rate"] == 2e-3  # from sb3_hmfp/hyperparams/hmfp.yml
+    assert config["n_off_policy_updates"] == 8 and config["critic_learning_rate"] == 2e-3  # from hyperparams/hmfp.yml
     first = HMFP.load(run / "Pendulum-v1.zip")
 
     capsys.readouterr()
