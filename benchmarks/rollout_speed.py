@@ -3,7 +3,7 @@ Env steps per second of HMFP against SB3 PPO at the same rollout settings (issue
 
     python benchmarks/rollout_speed.py --env BipedalWalker-v3 --warmup 12288 --measure 20480
 
-Every variant takes the ``env`` entry of ``--hyperparams`` (default ``sb3_hmfp/hyperparams/hmfp.yml``: n_envs,
+Every variant takes the ``env`` entry of ``--hyperparams`` (default ``hyperparams/hmfp.yml``: n_envs,
 n_steps, PPO epochs and batch, network sizes, VecNormalize), one torch thread, and is timed over
 ``--measure`` env steps after ``--warmup`` untimed steps (past ``learning_starts``, so that the off-policy
 loop runs in every timed rollout):

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# HMFP on BipedalWalkerHardcore-v3 (issue on the walker target): sb3_hmfp/hyperparams/hmfp.yml's Hardcore entry at its 10M
+# HMFP on BipedalWalkerHardcore-v3 (issue on the walker target): hyperparams/hmfp.yml's Hardcore entry at its 10M
 # budget, one run per seed given (default: seed 0), checkpointed every 100k steps. It is meant to be stopped
 # and started again: started again, it resumes from the last checkpoint (model, replay buffer,
 # VecNormalize statistics) and skips finished runs; report.md shows unfinished runs' curves so far.

@@ -2,7 +2,7 @@
 # HMFP on BipedalWalkerHardcore-v3 started from the shipped BipedalWalker-v3 agent (its weights and VecNormalize
 # statistics, sb3_hmfp/data/walker), not from scratch: does a walker that already walks learn the obstacles
 # faster? The paper does not say whether its Hardcore agent started from its walker; this measures it.
-# Hyperparameters: sb3_hmfp/hyperparams/hmfp.yml's Hardcore entry (rl-zoo loads them over the saved model's; the
+# Hyperparameters: hyperparams/hmfp.yml's Hardcore entry (rl-zoo loads them over the saved model's; the
 # network sizes are the same); an empty 1M replay buffer. rl-zoo's EvalCallback evaluates it every 100k steps
 # (10 deterministic episodes, evaluations.npz, best_model.zip) and its checkpoint callback saves the model
 # every 100k steps under OUTPUT/hmfp/. Stop it with Ctrl-C (SIGINT): rl-zoo then saves the last model, its

@@ -5,7 +5,7 @@ and the normalisation statistics saved next to the model and loaded back for eva
     python examples/callbacks_tensorboard_vecnormalize.py
     tensorboard --logdir runs/examples/callbacks/tb
 
-The hyperparameters are read from the project's own config (``sb3_hmfp/hyperparams/hmfp.yml``, entry
+The hyperparameters are read from the project's own config (``hyperparams/hmfp.yml``, entry
 ``Pendulum-v1``), as ``python -m sb3_hmfp.train`` and ``python -m sb3_hmfp.walker`` read them.
 Budget: ``HMFP_EXAMPLE_TIMESTEPS`` (default 20,000), ``HMFP_EXAMPLE_EPISODES`` (default 10); output in
 ``$HMFP_EXAMPLE_OUTPUT/callbacks`` (default ``runs/examples/callbacks``): ``tb/``, ``checkpoints/``

@@ -5,7 +5,7 @@ Tune HMFP with Optuna, from Python and with the equivalent rl-zoo command line.
     python examples/optuna_sweep.py --cli    # and then the same sweep through rl-zoo's command line
 
 Both sample with the project's search space, ``sb3_hmfp.zoo.sampler.sample_hmfp_params`` (the PPO part
-and the off-policy part), start from the ``Pendulum-v1`` entry of ``sb3_hmfp/hyperparams/hmfp.yml`` (as
+and the off-policy part), start from the ``Pendulum-v1`` entry of ``hyperparams/hmfp.yml`` (as
 rl-zoo does: sampled values override it), evaluate each trial ``N_EVALUATIONS`` times and let a median
 pruner stop poor trials early. The command line (see docs/guide/tuning.md) is::
 

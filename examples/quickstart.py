@@ -23,7 +23,7 @@ OUTPUT = pathlib.Path(os.environ.get("HMFP_EXAMPLE_OUTPUT", "runs/examples")) / 
 
 def main() -> None:
     env = make_vec_env("Pendulum-v1", n_envs=4, seed=0)
-    # The Pendulum-v1 entry of sb3_hmfp/hyperparams/hmfp.yml: after every 4 x 256-step PPO rollout,
+    # The Pendulum-v1 entry of hyperparams/hmfp.yml: after every 4 x 256-step PPO rollout,
     # 256 DDPG updates of the Q-critic and of the same actor, on batches from the replay buffer.
     model = HMFP(
         "MlpPolicy",

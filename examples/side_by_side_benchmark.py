@@ -3,7 +3,7 @@ A side-by-side benchmark of HMFP and SB3's PPO on Pendulum-v1 from Python, and i
 
     python examples/side_by_side_benchmark.py
 
-Each (algorithm, seed) runs in its own process with its tuned config (HMFP: sb3_hmfp/hyperparams/hmfp.yml,
+Each (algorithm, seed) runs in its own process with its tuned config (HMFP: hyperparams/hmfp.yml,
 PPO: rl-zoo's), under one protocol: a separate deterministic evaluation env every ``eval_freq`` steps,
 final evaluations of the last and the best model, resumable folders (run it again: finished runs are
 skipped). The same with the command line (see docs/guide/benchmark.md)::

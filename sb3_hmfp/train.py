@@ -1,7 +1,7 @@
 """
 rl-zoo's ``train`` command with HMFP registered: ``python -m sb3_hmfp.train --algo hmfp --env BipedalWalker-v3``.
 
-Every ``rl_zoo3.train`` flag works. ``--algo hmfp`` reads ``sb3_hmfp/hyperparams/hmfp.yml`` unless ``-conf`` is
+Every ``rl_zoo3.train`` flag works. ``--algo hmfp`` reads ``hyperparams/hmfp.yml`` unless ``-conf`` is
 given; ``--algo ppo|ddpg|td3|sac|...`` read the configs shipped with rl_zoo3. A sweep (``-optimize``)
 without ``--storage`` keeps its study in an Optuna journal file, ``<log-folder>/optuna/<algo>_<env>.log``,
 under the study name ``<algo>_<env>``, so that running the same command again continues it.

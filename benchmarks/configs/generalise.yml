@@ -1,6 +1,6 @@
 # Do the walker's settings generalise? (issue on the walker target: "make them HMFP's documented defaults where
 # they generalise; check on Pendulum-v1 and LunarLanderContinuous-v3 that they do not break".)
-# Each entry is sb3_hmfp/hyperparams/hmfp.yml's entry for that env with the walker's choices put in; run by
+# Each entry is hyperparams/hmfp.yml's entry for that env with the walker's choices put in; run by
 #   bash benchmarks/generalise.sh
 # and compared with the committed 3-seed results of the unchanged entries (benchmarks/results/Pendulum-v1,
 # benchmarks/results/LunarLanderContinuous-v3: same seeds, budgets and evaluation protocol).

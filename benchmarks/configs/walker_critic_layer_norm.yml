@@ -1,4 +1,4 @@
-# BipedalWalker-v3: the shipped walker entry (sb3_hmfp/hyperparams/hmfp.yml) with a LayerNorm after each hidden
+# BipedalWalker-v3: the shipped walker entry (hyperparams/hmfp.yml) with a LayerNorm after each hidden
 # layer of the twin Q-networks (policy_kwargs critic_layer_norm=True), the only change. Screened at 500k steps on
 # seeds 0-2 by:
 #   bash benchmarks/walker_stability_screen.sh critic-layer-norm 1 0 2

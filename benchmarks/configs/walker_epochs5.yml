@@ -2,7 +2,7 @@
 # (384 updates, 5 PPO epochs) with the 256 updates of the 10-epoch entry (benchmarks/results/BipedalWalker-v3-epochs10,
 # IQM 286.4), so 5 epochs instead of 10 is the only change from that entry: which of walker_reuse.yml's two
 # changes mattered, at less cost (the 384 updates are most of a run's time). The same values as
-# sb3_hmfp/hyperparams/hmfp.yml's walker entry. Run by:
+# hyperparams/hmfp.yml's walker entry. Run by:
 #   bash benchmarks/walker_epochs5.sh   (seeds 0 and 1 side by side; `bash benchmarks/walker_epochs5.sh 2`: seed 2)
 # Result: benchmarks/results/BipedalWalker-v3-epochs5 (IQM 307.4 [300.6, 313.6]).
 BipedalWalker-v3:

@@ -1,4 +1,4 @@
-# BipedalWalker-v3: the shipped walker entry (sb3_hmfp/hyperparams/hmfp.yml) plus a trust region on the DPG step,
+# BipedalWalker-v3: the shipped walker entry (hyperparams/hmfp.yml) plus a trust region on the DPG step,
 # off_policy_kl_coef: 10 adapted toward off_policy_target_kl: 0.02 (the actor loss gains coef * KL from the policy that
 # PPO's epochs left, same std; 0.02 is the scale of PPO's own approximate KL per update), the only
 # change. Screened at 500k steps on seeds 0-2 by:

@@ -1,4 +1,4 @@
-# BipedalWalker-v3: the shipped walker entry (sb3_hmfp/hyperparams/hmfp.yml) with both stabilisers of the screen:
+# BipedalWalker-v3: the shipped walker entry (hyperparams/hmfp.yml) with both stabilisers of the screen:
 # LayerNorm in the twin Q-networks (walker_critic_layer_norm.yml) and the trust region on the DPG step
 # (walker_trust_region.yml: off_policy_kl_coef 10 adapted toward off_policy_target_kl 0.02). Run by:
 #   bash benchmarks/walker_stability_screen.sh trust-region-layer-norm 1 0

@@ -65,7 +65,7 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument("--n-jobs", type=int, default=1, help="parallel runs (one torch thread each)")
     parser.add_argument("--output", default=None, help="results folder (default: benchmarks/results/<env>)")
     parser.add_argument("--refresh", type=float, default=30.0, help="seconds between progress displays")
-    parser.add_argument("--hmfp-config", default=None, help="HMFP's yml config (default: sb3_hmfp/hyperparams/hmfp.yml)")
+    parser.add_argument("--hmfp-config", default=None, help="HMFP's yml config (default: hyperparams/hmfp.yml)")
     parser.add_argument("--storage", default=None, help="Optuna storage shared by workers on several machines")
     parser.add_argument("--study-name", default=None, help="the benchmark's study on --storage")
     parser.add_argument(

@@ -2,7 +2,7 @@
 One benchmark run (algorithm, env, seed) under the protocol of docs/guide/benchmark.md, resumable after a kill.
 
 The model, its envs and its hyperparameters come from rl-zoo's ``ExperimentManager`` (HMFP with
-``sb3_hmfp/hyperparams/hmfp.yml``, the others with the configs shipped in ``rl_zoo3``), exactly as
+``hyperparams/hmfp.yml``, the others with the configs shipped in ``rl_zoo3``), exactly as
 ``python -m sb3_hmfp.train`` would build them. This module adds the protocol: a separate deterministic
 evaluation env every ``eval_freq`` steps, a checkpoint at every evaluation, a copy of the model whose
 evaluation was the best so far (as rl-zoo's ``EvalCallback`` keeps ``best_model.zip``), and a final
@@ -65,7 +65,7 @@ class RunSpec:
     :param eval_episodes: episodes of each periodic evaluation
     :param final_eval_episodes: episodes of the final evaluation
     :param threshold: return whose first reach gives time-to-threshold (None: not measured)
-    :param config: yml config for HMFP (None: the project's ``sb3_hmfp/hyperparams/hmfp.yml``)
+    :param config: yml config for HMFP (None: the project's ``hyperparams/hmfp.yml``)
     :param time_budget: training budget in minutes of training wall-clock (evaluations and checkpoints not
         counted, summed over the pieces of an interrupted run); the run ends at whichever budget comes first
         (None: no time budget)

@@ -2,7 +2,7 @@
 Checks and defaults in front of rl-zoo's own ``train`` / ``enjoy`` commands.
 
 rl-zoo does the work (``ExperimentManager``, callbacks, Optuna); this module only makes ``--algo hmfp``
-known, points it at the project's ``sb3_hmfp/hyperparams/hmfp.yml``, gives sweeps a persistent storage by
+known, points it at the project's ``hyperparams/hmfp.yml``, gives sweeps a persistent storage by
 default, and turns rl-zoo's deep tracebacks on bad input into one clear line.
 """
 
