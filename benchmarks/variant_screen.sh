@@ -1,5 +1,5 @@
 # The one body of the screen scripts (walker_stability_screen.sh, hardcore_screen.sh, hardcore_within_3m.sh,
-# lunar_lander_screen.sh):
+# lunar_lander_screen.sh, mountain_car_screen.sh):
 #   variant_screen ENV_ID CONFIG_PREFIX N_TIMESTEPS EVAL_FREQ REFRESH VARIANT SEED...
 # runs HMFP on ENV_ID with benchmarks/configs/<CONFIG_PREFIX>_<variant>.yml (dashes in the variant for underscores
 # in the file name) into benchmarks/results/<ENV_ID>-<VARIANT>, one run at a time over the seeds given; started
