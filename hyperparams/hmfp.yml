@@ -32,8 +32,8 @@ BipedalWalker-v3:
   tau: 0.02
   off_policy_gamma: 0.98
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
-  off_policy_kl_coef: 10.0
-  off_policy_target_kl: 0.02
+  dpg_kl_coef: 10.0
+  dpg_target_kl: 0.02
   averaged_policy_tau: 0.1
 
 # The paper's learning rates (actor 1e-3, critic 2e-3), PPO's defaults otherwise, hand-set shorter rollouts and more

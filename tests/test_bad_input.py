@@ -59,7 +59,7 @@ BAD = [
     ("policy_delay", 0),
     ("target_policy_noise", -0.1),
     ("target_noise_clip", -1.0),
-    ("off_policy_actor_weight", -1.0),
+    ("dpg_weight", -1.0),
     ("ent_coef", -0.01),
     ("vf_coef", -1.0),
     ("max_grad_norm", 0.0),

@@ -112,7 +112,7 @@ def test_sb3_custom_policy_patterns_learn_save_and_load(policy, policy_kwargs, t
     if isinstance(policy, type):
         assert isinstance(model.policy, policy)  # the user's class, with HMFP's critic part beside it
     loaded = round_trip(model, tmp_path / "model.zip")
-    assert loaded._n_off_policy_updates > model._n_off_policy_updates > 0
+    assert loaded._n_critic_updates > model._n_critic_updates > 0
 
 
 def test_the_dpg_step_moves_the_users_actor_but_not_its_value_branch():
@@ -179,7 +179,7 @@ def test_from_ppo_carries_the_actor_value_head_optimiser_statistics_and_steps():
         assert th.equal(state["exp_avg"], hmfp_adam["state"][key]["exp_avg"])
     assert model.replay_buffer.size() == 0
     model.learn(256, reset_num_timesteps=False)
-    assert model.num_timesteps == 512 and model._n_off_policy_updates > 0
+    assert model.num_timesteps == 512 and model._n_critic_updates > 0
 
 
 def test_from_a_saved_ppo_with_its_statistics_file(tmp_path):
@@ -213,7 +213,7 @@ def test_from_ppo_warms_the_new_critic_up_before_it_steers_the_actor():
     off_policy_phase(model)  # a whole phase inside the warm-up: the critic moves, the actor does not
     assert all(th.equal(a, b) for a, b in zip(actor, model.policy.deterministic_actor_parameters()))
     assert not all(th.equal(a, b) for a, b in zip(critic, model.policy.critic.parameters()))
-    model._n_off_policy_updates = model.critic_warmup_updates  # warm-up over: the next phase moves the actor
+    model._n_critic_updates = model.critic_warmup_updates  # warm-up over: the next phase moves the actor
     off_policy_phase(model)
     assert not all(th.equal(a, b) for a, b in zip(actor, model.policy.deterministic_actor_parameters()))
 
@@ -245,7 +245,7 @@ def test_from_ppo_adds_the_policy_kwargs_given_to_ppos():
     with th.no_grad():
         assert th.equal(model.policy.predict_values(observations), ppo.policy.predict_values(observations))
     model.learn(256, reset_num_timesteps=False)
-    assert model._n_off_policy_updates > 0
+    assert model._n_critic_updates > 0
     with pytest.raises(ValueError, match=r"do not fit HMFP's policy \(\d+ of another shape, first .*PPO's \(32, 3\)"):
         HMFP.from_ppo(ppo, policy_kwargs=dict(net_arch=[64, 64]))
     with pytest.raises(ValueError, match=r"do not fit HMFP's policy .* a net_arch or env whose spaces are not PPO's"):

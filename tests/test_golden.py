@@ -87,7 +87,7 @@ CASES: dict[str, tuple[Any, dict[str, Any]]] = {
     ),
     "trust_region_averaged_policy": (
         pendulum,
-        dict(off_policy_kl_coef=10.0, off_policy_target_kl=0.02, averaged_policy_tau=0.1, critic_warmup_updates=8),
+        dict(dpg_kl_coef=10.0, dpg_target_kl=0.02, averaged_policy_tau=0.1, critic_warmup_updates=8),
     ),
     "n_step_targets": (pendulum, dict(off_policy_n_steps=3, off_policy_gamma=0.98)),
     "gsde": (pendulum, dict(use_sde=True, policy_kwargs=policy_kwargs(log_std_init=-1.0))),

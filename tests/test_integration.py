@@ -40,8 +40,8 @@ PPO_KEYS = [
 HMFP_KEYS = [
     "train/critic_loss",
     "train/actor_q",
-    "train/off_policy_actor_loss",
-    "train/n_off_policy_updates",
+    "train/dpg_actor_loss",
+    "train/n_critic_updates",
     "train/replay_buffer_size",
     "train/critic_learning_rate",
     "train/actor_learning_rate",
@@ -70,7 +70,7 @@ def test_learns_on_every_env_kind(make_env, policy):
     model = HMFP(policy, env, seed=0, **TINY)
     model.learn(3 * TINY["n_steps"] * model.n_envs)
     assert model.num_timesteps == 3 * TINY["n_steps"] * model.n_envs
-    assert model._n_off_policy_updates == 3 * TINY["n_off_policy_updates"]
+    assert model._n_critic_updates == 3 * TINY["n_off_policy_updates"]
     assert model.replay_buffer.size() * model.n_envs == model.num_timesteps
     model.env.close()
 
@@ -82,7 +82,7 @@ def test_logs_every_ppo_key_and_the_off_policy_keys(tmp_path):
     progress = pd.read_csv(tmp_path / "progress.csv")
     missing = [key for key in PPO_KEYS + HMFP_KEYS if key not in progress.columns]
     assert not missing
-    assert progress["train/n_off_policy_updates"].dropna().iloc[-1] == 3 * TINY["n_off_policy_updates"]
+    assert progress["train/n_critic_updates"].dropna().iloc[-1] == 3 * TINY["n_off_policy_updates"]
 
 
 def test_tensorboard_log_holds_the_off_policy_scalars(tmp_path):
@@ -149,7 +149,7 @@ def test_gsde_exploration_with_and_without_squashing(squash_output):
     model.learn(3 * TINY["n_steps"])
     actions = model.replay_buffer.actions[: model.replay_buffer.size()]
     assert abs(actions).max() <= 1.0  # stored in the [-1, 1] critic scale either way
-    assert model._n_off_policy_updates == 3 * TINY["n_off_policy_updates"]
+    assert model._n_critic_updates == 3 * TINY["n_off_policy_updates"]
     with th.no_grad():
         mu = model.policy.critic_action(model.policy.obs_to_tensor(model.env.reset())[0])
     assert abs(mu).max() <= 1.0

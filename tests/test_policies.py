@@ -34,7 +34,7 @@ def test_save_exclude_and_include(tmp_path):
     model = filled_model(learning_starts=7)
     model.save(tmp_path / "excluded.zip", exclude=["learning_starts"])
     assert HMFP.load(tmp_path / "excluded.zip").learning_starts == 1000  # the constructor's default
-    model.save(tmp_path / "included.zip", include=["_n_off_policy_updates"])
+    model.save(tmp_path / "included.zip", include=["_n_critic_updates"])
     assert HMFP.load(tmp_path / "included.zip").learning_starts == 7
 
 

@@ -202,12 +202,12 @@ def test_saved_zip_holds_no_replay_side_observation(tmp_path):
 
 
 def test_actor_weight_zero_skips_the_actor_step(monkeypatch):
-    model = HMFP("MlpPolicy", "Pendulum-v1", off_policy_actor_weight=0.0, **SMALL)
+    model = HMFP("MlpPolicy", "Pendulum-v1", dpg_weight=0.0, **SMALL)
 
     def no_actor_step(*args, **kwargs):
-        raise AssertionError("the off-policy actor step ran with off_policy_actor_weight=0")
+        raise AssertionError("the off-policy actor step ran with dpg_weight=0")
 
     monkeypatch.setattr(model.critic_update, "actor_q", no_actor_step)
     monkeypatch.setattr(model.policy.actor_optimizer, "step", no_actor_step)
     model.learn(256)
-    assert model._n_off_policy_updates > 0  # the critic was trained
+    assert model._n_critic_updates > 0  # the critic was trained

@@ -1,11 +1,16 @@
 """Save/load completeness, replay-buffer persistence, resuming, determinism, and loading the wrong file."""
 
+import json
+import pathlib
+import zipfile
+
 import numpy as np
 import pytest
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
+import sb3_hmfp
 from sb3_hmfp import HMFP
 
 TINY = dict(
@@ -54,7 +59,7 @@ def test_round_trip_restores_networks_optimisers_and_hyperparameters(tmp_path):
         "n_off_policy_updates",
         "off_policy_batch_size",
         "buffer_size",
-        "_n_off_policy_updates",
+        "_n_critic_updates",
         "num_timesteps",
     ]:
         assert getattr(loaded, name) == getattr(model, name), name
@@ -90,7 +95,7 @@ def test_resume_continues_counters_and_training(tmp_path):
     loaded.load_replay_buffer(tmp_path / "buffer")
     loaded.learn(128, reset_num_timesteps=False)
     assert loaded.num_timesteps == 256 + 128
-    assert loaded._n_off_policy_updates == model._n_off_policy_updates + 2 * TINY["n_off_policy_updates"]
+    assert loaded._n_critic_updates == model._n_critic_updates + 2 * TINY["n_off_policy_updates"]
     assert loaded.replay_buffer.size() == 128 + 64
 
 
@@ -113,3 +118,41 @@ def test_loading_a_file_that_is_no_model_fails_clearly(tmp_path):
     path.write_text("not a model")
     with pytest.raises(ValueError, match="zip"):
         HMFP.load(path)
+
+
+def test_renamed_parameters_still_work_for_one_release_with_a_deprecation_warning():
+    with pytest.warns(DeprecationWarning) as warned:
+        model = HMFP(
+            "MlpPolicy",
+            "Pendulum-v1",
+            n_steps=64,
+            off_policy_actor_weight=0.5,
+            off_policy_kl_coef=2.0,
+            off_policy_target_kl=0.03,
+        )
+    assert sorted(str(w.message).split(" is renamed ")[0] for w in warned) == [
+        "HMFP: off_policy_actor_weight",
+        "HMFP: off_policy_kl_coef",
+        "HMFP: off_policy_target_kl",
+    ]
+    assert (model.dpg_weight, model.dpg_kl_coef, model.dpg_target_kl) == (0.5, 2.0, 0.03)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'off_policy_kl_coeff'"):
+        HMFP("MlpPolicy", "Pendulum-v1", off_policy_kl_coeff=2.0)
+
+
+def test_models_saved_before_the_renames_load_with_their_values(tmp_path):
+    # The shipped walker was saved before the renames: its trust region's adapted coefficient and its critic-update
+    # counter are stored under their earlier names.
+    shipped = pathlib.Path(sb3_hmfp.__file__).parent / "data" / "walker" / "hmfp_walker.zip"
+    with zipfile.ZipFile(shipped) as archive:
+        data = json.loads(archive.read("data"))
+    assert "off_policy_kl_coef" in data and "_n_off_policy_updates" in data
+    model = HMFP.load(shipped)
+    assert model.dpg_kl_coef == data["off_policy_kl_coef"] > 0
+    assert model.dpg_target_kl == data["off_policy_target_kl"]
+    assert model._n_critic_updates == data["_n_off_policy_updates"] > 0
+    assert not hasattr(model, "off_policy_kl_coef") and not hasattr(model, "_n_off_policy_updates")
+    model.save(tmp_path / "resaved.zip")  # saved again, under the current names only
+    with zipfile.ZipFile(tmp_path / "resaved.zip") as archive:
+        resaved = json.loads(archive.read("data"))
+    assert resaved["dpg_kl_coef"] == data["off_policy_kl_coef"] and "off_policy_kl_coef" not in resaved

@@ -110,7 +110,7 @@ def test_off_policy_updates_wait_for_learning_starts():
     model.n_off_policy_updates = 8
     critic_before = snapshot(model.policy.critic.parameters())
     off_policy_phase(model)
-    assert model._n_off_policy_updates == 0
+    assert model._n_critic_updates == 0
     assert all(th.equal(a, b) for a, b in zip(critic_before, model.policy.critic.parameters()))
 
 
@@ -152,7 +152,7 @@ def test_the_ppo_step_after_off_policy_updates_is_sb3_ppos_step():
     hmfp = filled_model(n_off_policy_updates=4)
     hmfp._current_progress_remaining = 1.0
     off_policy_phase(hmfp)
-    assert hmfp._n_off_policy_updates >= 4
+    assert hmfp._n_critic_updates >= 4
     assert all(p.grad is None or not p.grad.any() for p in hmfp.policy.critic.parameters())
     hmfp.policy.optimizer = type(hmfp.policy.optimizer)(hmfp.policy.optimizer.param_groups[0]["params"], lr=1e-3, eps=1e-5)
     ppo = _ppo_twin(hmfp)
@@ -213,7 +213,7 @@ def test_twin_critics_and_target_smoothing_run():
     model.n_off_policy_updates = 4
     off_policy_phase(model)
     assert len(model.policy.critic.q_networks) == 2
-    assert model._n_off_policy_updates == 4
+    assert model._n_critic_updates == 4
 
 
 def total_grad_norm(parameters) -> float:

@@ -111,7 +111,7 @@ def test_train_writes_rl_zoo_layout_enjoy_evaluates_and_i_continues(tmp_path, mo
     train_main(TINY_TRAIN + ["-i", str(run / "Pendulum-v1.zip")])
     assert "Loading replay buffer" in capsys.readouterr().out
     continued = HMFP.load(tmp_path / "logs" / "hmfp" / "Pendulum-v1_2" / "Pendulum-v1.zip")
-    assert continued._n_off_policy_updates > first._n_off_policy_updates
+    assert continued._n_critic_updates > first._n_critic_updates
 
 
 def test_ppo_still_runs_with_rl_zoo_config(tmp_path, monkeypatch):

@@ -33,6 +33,7 @@ from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
 from sb3_hmfp.checkpoints import Checkpoint, fsync_path, newest_complete, write_json_atomically
 from sb3_hmfp.checks import UsageError
 from sb3_hmfp.config import evaluation_seed
+from sb3_hmfp.hmfp.hyperparameters import with_current_names
 
 #: The files of a run that hold its results (a finished run's, what a report needs; no checkpoint).
 RUN_FILES = ("result.json", "curve.csv", "episodes.csv")
@@ -239,6 +240,8 @@ def check_resumable(folder: pathlib.Path, specs: list) -> None:
         # The entry it trained with: its result's, else its newest checkpoint's (None: a run from before it was recorded).
         trained_with = (result if result is not None else read_state(run_dir) or {}).get("hyperparams")
         current = run_hyperparams(spec) if trained_with is not None else None
+        if trained_with is not None:  # an entry written with the earlier names of renamed parameters is the same entry
+            trained_with, current = with_current_names(trained_with), current and with_current_names(current)
         if trained_with is not None and trained_with != current:
             now = current or {}
             changed = sorted(key for key in {*trained_with, *now} if trained_with.get(key) != now.get(key))

@@ -14,7 +14,7 @@ from stable_baselines3.common.utils import FloatSchedule, get_parameters_by_name
 
 from sb3_hmfp.hmfp import averaged_policy, from_ppo, replay
 from sb3_hmfp.hmfp.critics import critic_variant
-from sb3_hmfp.hmfp.hyperparameters import check_env_fits, check_hyperparameters
+from sb3_hmfp.hmfp.hyperparameters import check_env_fits, check_hyperparameters, migrate_saved_attributes, renamed_parameters
 from sb3_hmfp.hmfp.losses import frozen_parameters, polyak_update_foreach
 from sb3_hmfp.hmfp.persistence import Persistence
 from sb3_hmfp.hmfp.policies import CnnPolicy, HMFPPolicy, MlpPolicy, MultiInputPolicy, hmfp_policy_class
@@ -62,10 +62,10 @@ class HMFP(Persistence, PPO):
     :param off_policy_gamma: Discount factor of the Q target (None: ``gamma``, one discount for both, as the paper)
     :param off_policy_n_steps: Steps of reward in the Q target (SB3's ``NStepReplayBuffer``; 1: one-step targets)
     :param n_off_policy_updates: Number of off-policy (DDPG) updates after each PPO update; 0 is plain PPO
-    :param off_policy_actor_weight: Weight of the DPG actor loss -Q(s, mu_theta(s)); 0 leaves the actor to PPO
+    :param dpg_weight: Weight of the DPG actor loss -Q(s, mu_theta(s)); 0 leaves the actor to PPO
     :param critic_warmup_updates: The DPG actor step starts only after this many critic updates (0: from the first)
-    :param off_policy_kl_coef: Weight of the trust region KL(pi_ref || pi_theta) on the DPG step (0: none)
-    :param off_policy_target_kl: Target KL toward which the trust region's weight is adapted (None: a fixed weight)
+    :param dpg_kl_coef: Weight of the trust region KL(pi_ref || pi_theta) on the DPG step (0: none)
+    :param dpg_target_kl: Target KL toward which the trust region's weight is adapted (None: a fixed weight)
     :param mu_bound: How mu_theta(s) is kept in the action bounds for the Q-gradient: "clip", "tanh" or "none"
     :param n_critics: Number of Q-networks (1: DDPG; 2: TD3's clipped double-Q); None: ``policy_kwargs``' or 1
     :param top_quantiles_to_drop_per_net: With the quantile critic (``n_quantiles``), TQC's target quantiles dropped
@@ -83,6 +83,7 @@ class HMFP(Persistence, PPO):
     :param seed: Seed for the pseudo random generators
     :param device: Device (cpu, cuda, ...) on which the code should be run ("auto": GPU if possible)
     :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    :param renamed: Earlier names of renamed parameters (``RENAMED_PARAMETERS``), accepted with a ``DeprecationWarning``
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
@@ -125,10 +126,10 @@ class HMFP(Persistence, PPO):
         off_policy_gamma: float | None = None,
         off_policy_n_steps: int = 1,
         n_off_policy_updates: int = 64,
-        off_policy_actor_weight: float = 1.0,
+        dpg_weight: float = 1.0,
         critic_warmup_updates: int = 0,
-        off_policy_kl_coef: float = 0.0,
-        off_policy_target_kl: float | None = None,
+        dpg_kl_coef: float = 0.0,
+        dpg_target_kl: float | None = None,
         mu_bound: str = "clip",
         n_critics: int | None = None,
         top_quantiles_to_drop_per_net: int = 2,
@@ -146,7 +147,13 @@ class HMFP(Persistence, PPO):
         seed: int | None = None,
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
+        **renamed: Any,
     ):
+        if renamed:  # the earlier names of renamed parameters, for one release
+            given = renamed_parameters(renamed)
+            dpg_weight = given.get("dpg_weight", dpg_weight)
+            dpg_kl_coef = given.get("dpg_kl_coef", dpg_kl_coef)
+            dpg_target_kl = given.get("dpg_target_kl", dpg_target_kl)
         if n_critics is None:
             n_critics = (policy_kwargs or {}).get("n_critics", 1)
         check_hyperparameters(locals())
@@ -197,10 +204,10 @@ class HMFP(Persistence, PPO):
         self.off_policy_gamma = off_policy_gamma
         self.off_policy_n_steps = off_policy_n_steps
         self.n_off_policy_updates = n_off_policy_updates
-        self.off_policy_actor_weight = off_policy_actor_weight
+        self.dpg_weight = dpg_weight
         self.critic_warmup_updates = critic_warmup_updates
-        self.off_policy_kl_coef = off_policy_kl_coef
-        self.off_policy_target_kl = off_policy_target_kl
+        self.dpg_kl_coef = dpg_kl_coef
+        self.dpg_target_kl = dpg_target_kl
         self.mu_bound = mu_bound
         self.n_critics = n_critics
         self.top_quantiles_to_drop_per_net = top_quantiles_to_drop_per_net
@@ -212,13 +219,14 @@ class HMFP(Persistence, PPO):
         self.replay_buffer_class = replay_buffer_class
         self.replay_buffer_kwargs = replay_buffer_kwargs or {}
         # Total number of off-policy (critic) updates done so far: drives ``policy_delay``.
-        self._n_off_policy_updates = 0
+        self._n_critic_updates = 0
         # Number of updates of the averaged policy so far (0: predict acts with the policy itself).
         self._n_averaged_policy_updates = 0
         if _init_setup_model:
             self._setup_model()
 
     def _setup_model(self) -> None:
+        migrate_saved_attributes(self.__dict__)  # a model saved before the renames, being loaded
         super()._setup_model()
         self.critic_lr_schedule = FloatSchedule(self.critic_learning_rate)
         self.actor_lr_schedule = FloatSchedule(
@@ -304,11 +312,11 @@ class HMFP(Persistence, PPO):
             update_learning_rate(self.policy.actor_optimizer, actor_lr)
             # The trust region's reference: the actor as PPO's epochs left it, frozen for this phase.
             trust_region = None
-            if self.off_policy_kl_coef > 0 and self.off_policy_actor_weight > 0:
+            if self.dpg_kl_coef > 0 and self.dpg_weight > 0:
                 trust_region = DPGTrustRegion(self.policy._online_deterministic_actor())
             critic_losses, actor_losses, actor_qs, kls = [], [], [], []
             for _ in range(self.n_off_policy_updates):
-                self._n_off_policy_updates += 1
+                self._n_critic_updates += 1
                 # Step 8: a batch from the replay buffer (normalised now if VecNormalize is used).
                 batch = self.replay_buffer.sample(self.off_policy_batch_size, env=self._vec_normalize_env)
 
@@ -333,18 +341,18 @@ class HMFP(Persistence, PPO):
                 self.policy.critic.optimizer.step()
                 critic_losses.append(critic_loss.item())
 
-                if self._n_off_policy_updates % self.policy_delay == 0:
+                if self._n_critic_updates % self.policy_delay == 0:
                     # Step 11: mu_theta (the mean of the actor PPO trains) ascends Q_phi(s, mu_theta(s)). Q_phi is
                     # differentiated through, not trained. Weight 0 or the critic's warm-up: the actor is PPO's alone.
-                    if self.off_policy_actor_weight > 0 and self._n_off_policy_updates > self.critic_warmup_updates:
+                    if self.dpg_weight > 0 and self._n_critic_updates > self.critic_warmup_updates:
                         with frozen_parameters(self.policy.critic):
                             action, mean = self.policy.critic_action_and_mean(batch.observations, self.mu_bound)
                             actor_q = self.critic_update.actor_q(self.policy.critic, batch.observations, action)
-                            actor_loss = -self.off_policy_actor_weight * actor_q.mean()
+                            actor_loss = -self.dpg_weight * actor_q.mean()
                             kl = th.zeros(())
                             if trust_region is not None:
                                 kl = trust_region.kl(batch.observations, mean, self.policy.log_std)
-                                actor_loss = actor_loss + self.off_policy_kl_coef * kl
+                                actor_loss = actor_loss + self.dpg_kl_coef * kl
                             self.policy.actor_optimizer.zero_grad()
                             actor_loss.backward()
                         if self.off_policy_max_grad_norm is not None:
@@ -369,14 +377,14 @@ class HMFP(Persistence, PPO):
             self.logger.record("train/critic_learning_rate", critic_lr)
             self.logger.record("train/actor_learning_rate", actor_lr)
             if actor_losses:
-                self.logger.record("train/off_policy_actor_loss", float(np.mean(actor_losses)))
+                self.logger.record("train/dpg_actor_loss", float(np.mean(actor_losses)))
                 self.logger.record("train/actor_q", float(np.mean(actor_qs)))
                 if trust_region is not None:
                     mean_kl = float(np.mean(kls))
-                    self.logger.record("train/off_policy_kl", mean_kl)
-                    self.off_policy_kl_coef = adapted_kl_coef(self.off_policy_kl_coef, mean_kl, self.off_policy_target_kl)
-                    self.logger.record("train/off_policy_kl_coef", self.off_policy_kl_coef)
-        self.logger.record("train/n_off_policy_updates", self._n_off_policy_updates)
+                    self.logger.record("train/dpg_kl", mean_kl)
+                    self.dpg_kl_coef = adapted_kl_coef(self.dpg_kl_coef, mean_kl, self.dpg_target_kl)
+                    self.logger.record("train/dpg_kl_coef", self.dpg_kl_coef)
+        self.logger.record("train/n_critic_updates", self._n_critic_updates)
 
         if self.averaged_policy is not None and self.averaged_policy_tau is not None:
             # The first step copies: the average starts from a trained policy (also one loaded by from_ppo).
@@ -431,14 +439,7 @@ class HMFP(Persistence, PPO):
         **hmfp_kwargs: Any,
     ) -> SelfHMFP:
         """
-        Continue a trained PPO model as HMFP: its actor, value head, statistics and step count are carried over; the
-        Q-critic, its targets and the replay buffer are new, and the critic warms up before it steers the actor.
-
-        :param ppo: a ``PPO`` model, or the path of one saved with ``save``
-        :param env: the environment to go on with (None: the PPO model's own, VecNormalize included)
-        :param vec_normalize: a ``VecNormalize`` statistics file to wrap ``env`` in, for a model loaded from a path
-        :param device: device of the HMFP model
-        :param hmfp_kwargs: HMFP's hyperparameters, and any PPO hyperparameter to change (``policy_kwargs`` is added)
-        :return: the HMFP model; ``learn(..., reset_num_timesteps=False)`` continues PPO's step count
+        Continue a trained PPO model as HMFP (its actor, value head, statistics and step count carried over; a new
+        critic that warms up first): ``sb3_hmfp.hmfp.from_ppo.from_ppo``, whose docstring gives the arguments.
         """
         return from_ppo.from_ppo(cls, ppo, env, vec_normalize, device, **hmfp_kwargs)

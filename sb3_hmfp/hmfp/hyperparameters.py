@@ -1,5 +1,6 @@
 """The checks of HMFP's hyperparameters: each impossible value refused at construction with one line naming it."""
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -7,6 +8,46 @@ from gymnasium import spaces
 from stable_baselines3.her.her_replay_buffer import HerReplayBuffer
 
 from sb3_hmfp.hmfp.policies import MU_BOUNDS
+
+#: Parameters renamed in 0.2.0, old name -> new name: the old names still work for one release, with a DeprecationWarning.
+RENAMED_PARAMETERS = {
+    "off_policy_actor_weight": "dpg_weight",
+    "off_policy_kl_coef": "dpg_kl_coef",
+    "off_policy_target_kl": "dpg_target_kl",
+}
+#: Attributes of models saved before 0.2.0, old name -> new name: the renamed parameters and the critic-update counter.
+RENAMED_ATTRIBUTES = {**RENAMED_PARAMETERS, "_n_off_policy_updates": "_n_critic_updates"}
+
+
+def renamed_parameters(given: dict[str, Any]) -> dict[str, Any]:
+    """
+    Keyword arguments given under the earlier names of renamed parameters, under their current names, each with a
+    ``DeprecationWarning``.
+
+    :param given: the keyword arguments the constructor did not know
+    :raises TypeError: for a name that is no earlier name, as Python does for an unknown keyword argument
+    """
+    for name in given:
+        if name not in RENAMED_PARAMETERS:
+            raise TypeError(f"HMFP.__init__() got an unexpected keyword argument {name!r}")
+        warnings.warn(
+            f"HMFP: {name} is renamed {RENAMED_PARAMETERS[name]}; the old name goes in the next release",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+    return {RENAMED_PARAMETERS[name]: value for name, value in given.items()}
+
+
+def with_current_names(entry: dict[str, Any]) -> dict[str, Any]:
+    """A config entry with the earlier names of renamed parameters replaced by the current ones (its order kept)."""
+    return {RENAMED_PARAMETERS.get(name, name): value for name, value in entry.items()}
+
+
+def migrate_saved_attributes(attributes: dict[str, Any]) -> None:
+    """Rename, in place, the attributes of a model saved before 0.2.0 (a loaded model's ``__dict__``)."""
+    for old, new in RENAMED_ATTRIBUTES.items():
+        if old in attributes:
+            attributes[new] = attributes.pop(old)
 
 
 def check_hyperparameters(params: dict[str, Any]) -> None:
@@ -45,14 +86,14 @@ def check_hyperparameters(params: dict[str, Any]) -> None:
     for name in [
         "ent_coef",
         "vf_coef",
-        "off_policy_actor_weight",
-        "off_policy_kl_coef",
+        "dpg_weight",
+        "dpg_kl_coef",
         "target_policy_noise",
         "target_noise_clip",
     ]:
         if not 0 <= params[name] < np.inf:
             fail(name, "a finite number >= 0")
-    for name in ["max_grad_norm", "off_policy_max_grad_norm", "target_kl", "off_policy_target_kl"]:
+    for name in ["max_grad_norm", "off_policy_max_grad_norm", "target_kl", "dpg_target_kl"]:
         if params[name] is not None and not params[name] > 0:  # NaN fails too; inf means no limit
             fail(name, "> 0 or None")
     if params["off_policy_gamma"] is not None and not 0.0 <= params["off_policy_gamma"] <= 1.0:
@@ -67,15 +108,13 @@ def check_hyperparameters(params: dict[str, Any]) -> None:
             "HMFP does not support HerReplayBuffer: its goal relabelling changes rewards that PPO's half of the "
             "update never sees; use ReplayBuffer, DictReplayBuffer or NStepReplayBuffer"
         )
-    if params["off_policy_kl_coef"] > 0 and params["use_sde"]:
+    if params["dpg_kl_coef"] > 0 and params["use_sde"]:
         raise ValueError(
-            "off_policy_kl_coef needs a state-independent log_std; with use_sde=True the Gaussian's std depends "
-            "on the state: set off_policy_kl_coef=0 or use_sde=False"
+            "dpg_kl_coef needs a state-independent log_std; with use_sde=True the Gaussian's std depends "
+            "on the state: set dpg_kl_coef=0 or use_sde=False"
         )
-    if params["off_policy_target_kl"] is not None and not params["off_policy_kl_coef"] > 0:
-        raise ValueError(
-            "off_policy_target_kl adapts the trust region's coefficient: give off_policy_kl_coef > 0 as its start value"
-        )
+    if params["dpg_target_kl"] is not None and not params["dpg_kl_coef"] > 0:
+        raise ValueError("dpg_target_kl adapts the trust region's coefficient: give dpg_kl_coef > 0 as its start value")
 
 
 def check_env_fits(action_space: spaces.Space, n_envs: int, params: dict[str, Any]) -> None:

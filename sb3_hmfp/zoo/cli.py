@@ -20,6 +20,7 @@ from typing import Any
 from sb3_hmfp import HMFP
 from sb3_hmfp.checks import UsageError, check_env, check_positive, close_matches, read_yml
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, EXPERIMENT_KEYS
+from sb3_hmfp.hmfp.hyperparameters import RENAMED_PARAMETERS
 from sb3_hmfp.zoo.registration import ALGO_NAME, register
 
 
@@ -76,8 +77,8 @@ def check_config_entry(path: pathlib.Path, env_id: str) -> None:
 
 
 def check_hmfp_hyperparams(overrides: dict[str, Any]) -> None:
-    accepted = set(inspect.signature(HMFP.__init__).parameters) - {"self", "env", "_init_setup_model"}
-    accepted |= EXPERIMENT_KEYS
+    accepted = set(inspect.signature(HMFP.__init__).parameters) - {"self", "env", "_init_setup_model", "renamed"}
+    accepted |= EXPERIMENT_KEYS | set(RENAMED_PARAMETERS)
     for name in overrides:
         if name not in accepted:
             raise UsageError(f"-params: HMFP takes no hyperparameter {name!r}{close_matches(name, sorted(accepted))}")

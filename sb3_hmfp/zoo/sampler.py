@@ -35,10 +35,10 @@ def convert_hmfp_params(sampled_params: dict[str, Any]) -> dict[str, Any]:
     }
     # Spaces of older studies have none of these: their trials convert as before (no trust region, plain critics
     # with one Q-value each, predict with the policy itself).
-    target_kl = params.pop("off_policy_target_kl", 0.0)
+    target_kl = params.pop("dpg_target_kl", 0.0)
     if target_kl > 0:  # 0: no trust region on the DPG step
-        hyperparams["off_policy_kl_coef"] = TRUST_REGION_START_COEF
-        hyperparams["off_policy_target_kl"] = target_kl
+        hyperparams["dpg_kl_coef"] = TRUST_REGION_START_COEF
+        hyperparams["dpg_target_kl"] = target_kl
     if params.pop("critic_layer_norm", False):
         hyperparams["policy_kwargs"]["critic_layer_norm"] = True
     n_quantiles = params.pop("n_quantiles", 0)
@@ -89,9 +89,9 @@ def sample_hmfp_params(trial: optuna.Trial, n_actions: int, n_envs: int, additio
         "n_critics": trial.suggest_categorical("n_critics", [1, 2]),
         "policy_delay": trial.suggest_categorical("policy_delay", [1, 2]),
         "target_policy_noise": trial.suggest_categorical("target_policy_noise", [0.0, 0.1, 0.2]),
-        "off_policy_actor_weight": trial.suggest_float("off_policy_actor_weight", 0.05, 1.0, log=True),
+        "dpg_weight": trial.suggest_float("dpg_weight", 0.05, 1.0, log=True),
         # The trust region on the DPG step (0: none) and LayerNorm in the Q-networks.
-        "off_policy_target_kl": trial.suggest_categorical("off_policy_target_kl", [0.0, 0.01, 0.02, 0.05]),
+        "dpg_target_kl": trial.suggest_categorical("dpg_target_kl", [0.0, 0.01, 0.02, 0.05]),
         "critic_layer_norm": trial.suggest_categorical("critic_layer_norm", [False, True]),
         # The Q target's discount (None: PPO's gamma) and the average of the policy that predict acts with (0: none).
         "off_policy_gamma": trial.suggest_categorical("off_policy_gamma", [None, 0.98]),
