@@ -1,4 +1,4 @@
-"""Bad input gets a clear error that names what is wrong."""
+"""The hyperparameter checks: an impossible value, or an env HMFP cannot learn, refused at construction with one line."""
 
 import gymnasium as gym
 import numpy as np
