@@ -1,5 +1,6 @@
 """HMFP.from_ppo: a trained PPO model continued as HMFP, with its actor, value head, optimiser, statistics and steps."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
@@ -105,5 +106,26 @@ def test_from_ppo_adds_the_policy_kwargs_given_to_ppos():
     assert model._n_critic_updates > 0
     with pytest.raises(ValueError, match=r"do not fit HMFP's policy \(\d+ of another shape, first .*PPO's \(32, 3\)"):
         HMFP.from_ppo(ppo, policy_kwargs=dict(net_arch=[64, 64]))
-    with pytest.raises(ValueError, match=r"do not fit HMFP's policy .* a net_arch or env whose spaces are not PPO's"):
+    with pytest.raises(ValueError, match="Observation spaces do not match"):
         HMFP.from_ppo(ppo, env=make_vec_env("MountainCarContinuous-v0", n_envs=2, seed=0))
+
+
+class WiderObservationBounds(gym.ObservationWrapper):
+    """The env's observations unchanged, under bounds twice as wide: the same shapes, another space."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self.observation_space = gym.spaces.Box(2 * env.observation_space.low, 2 * env.observation_space.high)
+
+    def observation(self, observation):
+        return observation
+
+
+def test_from_ppo_refuses_an_env_whose_bounds_are_not_ppos():
+    # Every weight would fit: only the spaces tell, as PPO.load checks them.
+    ppo = PPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=32, seed=0)
+    rescaled = make_vec_env("Pendulum-v1", n_envs=1, wrapper_class=lambda env: gym.wrappers.RescaleAction(env, -1.0, 1.0))
+    with pytest.raises(ValueError, match="Action spaces do not match"):  # PPO.load's words, for the same mistake
+        HMFP.from_ppo(ppo, env=rescaled)
+    with pytest.raises(ValueError, match="Observation spaces do not match"):
+        HMFP.from_ppo(ppo, env=make_vec_env("Pendulum-v1", n_envs=1, wrapper_class=WiderObservationBounds))

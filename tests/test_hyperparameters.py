@@ -118,3 +118,23 @@ def test_schedules_are_accepted():
     assert model.policy.critic.optimizer.param_groups[0]["lr"] == pytest.approx(2e-3 * model._current_progress_remaining)
     assert np.isfinite(model.logger.name_to_value["train/critic_loss"])
     gym.make("Pendulum-v1").close()
+
+
+@pytest.mark.parametrize("name, value", [("learning_rate", "0.001"), ("gamma", "0.99"), ("ent_coef", None), ("tau", True)])
+def test_a_number_given_as_something_else_is_refused_by_name(name, value):
+    with pytest.raises(ValueError, match=rf"HMFP: {name} must be a number.*got {name}={value!r}"):
+        HMFP("MlpPolicy", "Pendulum-v1", **{name: value})
+
+
+def test_a_replay_buffer_larger_than_the_memory_available_is_refused(monkeypatch):
+    from sb3_hmfp.hmfp import replay
+
+    monkeypatch.setattr(replay, "available_memory", lambda: 24 * 10**9)  # the 2-core machine's 24 GB
+    with pytest.raises(ValueError, match=r"buffer_size=1000000000 needs 40.0 GB .* 24.0 GB available: give a smaller"):
+        HMFP("MlpPolicy", "Pendulum-v1", buffer_size=10**9)
+    # Pendulum's transition is 40 bytes (s and s' of 3 float32, 1 action, reward, done, timeout): 1M of them fit.
+    assert (
+        replay.replay_buffer_nbytes(10**6, gym.make("Pendulum-v1").observation_space, gym.make("Pendulum-v1").action_space)
+        == 40 * 10**6
+    )
+    HMFP("MlpPolicy", "Pendulum-v1", buffer_size=10**6)

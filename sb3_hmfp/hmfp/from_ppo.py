@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.type_aliases import GymEnv
+from stable_baselines3.common.utils import check_for_correct_spaces
 from stable_baselines3.common.vec_env import VecNormalize
 
 if TYPE_CHECKING:
@@ -79,6 +80,9 @@ def from_ppo(
         if env is None:
             raise ValueError("from_ppo: vec_normalize needs an env to wrap")
         env = VecNormalize.load(str(vec_normalize), env if not isinstance(env, VecNormalize) else env.venv)
+    if env is not None:  # as PPO.load checks an env against the saved spaces
+        env = HMFP._wrap_env(env, verbose=0)
+        check_for_correct_spaces(env, ppo.observation_space, ppo.action_space)
     kwargs = {name: getattr(ppo, name) for name in PPO_HYPERPARAMETERS if hasattr(ppo, name)}
     policy_kwargs = dict(ppo.policy_kwargs)
     # Same architecture as PPO's, so that its weights fit: one features extractor if PPO shared one.

@@ -56,6 +56,19 @@ def check_hyperparameters(params: dict[str, Any]) -> None:
     def fail(name: str, requirement: str) -> None:
         raise ValueError(f"HMFP: {name} must be {requirement}, got {name}={params[name]!r}")
 
+    # Every number below is compared as one: a string such as "0.001" is refused by name, not by a TypeError.
+    numbers = ["gamma", "gae_lambda", "tau", "ent_coef", "vf_coef", "dpg_weight", "dpg_kl_coef", "target_policy_noise"]
+    numbers += ["target_noise_clip", "max_grad_norm", "off_policy_max_grad_norm", "target_kl", "dpg_target_kl"]
+    numbers += ["off_policy_gamma", "averaged_policy_tau", "learning_rate", "critic_learning_rate", "actor_learning_rate"]
+    numbers += ["clip_range", "clip_range_vf"]
+    optional = {"off_policy_max_grad_norm", "target_kl", "dpg_target_kl", "off_policy_gamma", "averaged_policy_tau"}
+    optional |= {"actor_learning_rate", "clip_range_vf"}
+    for name in numbers:
+        value = params[name]
+        is_number = isinstance(value, (int, float, np.number)) and not isinstance(value, bool)
+        if not is_number and not callable(value) and not (value is None and name in optional):
+            fail(name, "a number" + (" (or a schedule)" if "learning_rate" in name or "clip_range" in name else ""))
+
     positive_ints = ["n_steps", "batch_size", "n_epochs", "buffer_size", "off_policy_batch_size", "n_critics", "policy_delay"]
     for name in positive_ints:
         if not isinstance(params[name], (int, np.integer)) or params[name] < 1:

@@ -64,6 +64,7 @@ def make_replay_buffer(
     :param n_steps: the Q target's steps of reward (``off_policy_n_steps``)
     :param gamma: the Q target's discount, which an n-step buffer's discounts use
     """
+    check_replay_buffer_fits(buffer_size, observation_space, action_space)
     kwargs = {"handle_timeout_termination": True, **replay_buffer_kwargs}
     if replay_buffer_class is None:
         if n_steps > 1:
@@ -81,6 +82,47 @@ def make_replay_buffer(
     if issubclass(replay_buffer_class, NStepReplayBuffer):
         kwargs.setdefault("gamma", gamma)  # its discounts enter the Q target
     return replay_buffer_class(buffer_size, observation_space, action_space, device=device, n_envs=n_envs, **kwargs)  # type: ignore[arg-type]
+
+
+def replay_buffer_nbytes(buffer_size: int, observation_space: spaces.Space, action_space: spaces.Box) -> int:
+    """The memory a replay buffer of SB3's takes: s and s' of each transition, its action, reward, done and timeout."""
+    observation_spaces = (
+        observation_space.spaces.values() if isinstance(observation_space, spaces.Dict) else [observation_space]
+    )
+    observation = sum(int(np.prod(space.shape)) * np.dtype(space.dtype).itemsize for space in observation_spaces)
+    action = int(np.prod(action_space.shape)) * np.dtype(action_space.dtype).itemsize
+    return buffer_size * (2 * observation + action + 3 * np.dtype(np.float32).itemsize)
+
+
+def available_memory() -> int | None:
+    """The memory this machine has available now, in bytes (psutil's, else Linux's MemAvailable; None: unknown)."""
+    try:
+        import psutil
+
+        return int(psutil.virtual_memory().available)
+    except ImportError:
+        pass
+    try:
+        with open("/proc/meminfo") as meminfo:
+            for line in meminfo:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
+
+
+def check_replay_buffer_fits(buffer_size: int, observation_space: spaces.Space, action_space: spaces.Box) -> None:
+    """
+    Refuse, with one line, a replay buffer larger than the memory available: SB3 only warns, and the run would fail
+    once the buffer fills (or the machine would swap) hours later.
+    """
+    needed, available = replay_buffer_nbytes(buffer_size, observation_space, action_space), available_memory()
+    if available is not None and needed > available:
+        raise ValueError(
+            f"HMFP: buffer_size={buffer_size} needs {needed / 1e9:.1f} GB for the replay buffer, but this machine has "
+            f"{available / 1e9:.1f} GB available: give a smaller buffer_size"
+        )
 
 
 def first_observation(last_obs: Observation, vec_normalize_env: VecNormalize | None) -> Observation:
