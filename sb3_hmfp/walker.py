@@ -130,6 +130,15 @@ def prepare_output(output: pathlib.Path, resume: bool, overwrite: bool) -> None:
         shutil.rmtree(path) if path.is_dir() else path.unlink()
 
 
+def read_finished_summary(output: pathlib.Path, n_timesteps: int) -> dict | None:
+    """The summary of a run in ``output`` that has trained ``n_timesteps`` steps or more, else None."""
+    try:
+        summary = json.loads((output / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return summary if isinstance(summary, dict) and summary.get("timesteps", 0) >= n_timesteps else None
+
+
 def model_name(env_id: str) -> str:
     """The main job's default model file name (without ``.zip``) for ``env_id``: ``hmfp_<env_id>``."""
     return f"hmfp_{env_id}"
@@ -184,6 +193,10 @@ def train_walker(
     checkpoints = output / "checkpoints"
     entry = load_entry(env_id, hyperparams)
     n_timesteps = int(entry["n_timesteps"] if n_timesteps is None else n_timesteps)
+    finished = read_finished_summary(output, n_timesteps) if resume else None
+    if finished is not None:  # resuming a finished run changes nothing: its model and summary stay as they are
+        print(f"{output} is finished ({finished['timesteps']} steps of {n_timesteps}): nothing to resume")
+        return finished
     n_envs = int(entry.get("n_envs", 1))
     normalize = normalize_kwargs(entry)
     kwargs = to_hmfp_kwargs(entry)
@@ -225,19 +238,19 @@ def train_walker(
         train_seconds_before=previous[1]["train_seconds"] if previous else 0.0,
         keep=keep_checkpoints,
     )
-    callbacks = [
-        checkpoint,
-        EvalCallback(
-            eval_env,
-            n_eval_episodes=eval_episodes,
-            eval_freq=max(eval_freq // n_envs, 1),
-            log_path=str(output / "eval"),
-            best_model_save_path=str(output / "eval"),
-            deterministic=True,
-        ),
-    ]
+    # The evaluation comes before the checkpoint of the same step: a kill between the two then resumes from the
+    # checkpoint before, and makes that evaluation again, where the other order would skip it for good.
+    evaluation = EvalCallback(
+        eval_env,
+        n_eval_episodes=eval_episodes,
+        eval_freq=max(eval_freq // n_envs, 1),
+        log_path=str(output / "eval"),
+        best_model_save_path=str(output / "eval"),
+        deterministic=True,
+    )
+    callbacks = [evaluation, checkpoint]
     if previous is not None:
-        restore_evaluations(callbacks[1], output / "eval", previous[0])
+        restore_evaluations(evaluation, output / "eval", previous[0])
     remaining = max(n_timesteps - model.num_timesteps, 0)
     model.learn(remaining, callback=callbacks, progress_bar=progress_bar, reset_num_timesteps=previous is None)
     train_seconds = checkpoint.train_seconds()
@@ -328,6 +341,11 @@ def main(argv: list[str] | None = None) -> None:
         )
     except UsageError as error:  # found once the run's folder is read (no checkpoint to resume from)
         raise SystemExit(f"error: {error}") from None
+    except KeyboardInterrupt:
+        output = args.output or f"runs/{args.env}"
+        raise SystemExit(
+            f"interrupted: rerun with --resume to continue {output} from its newest complete checkpoint"
+        ) from None
 
 
 if __name__ == "__main__":

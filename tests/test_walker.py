@@ -2,6 +2,7 @@
 
 import json
 import os
+import pathlib
 import random
 import signal
 import subprocess
@@ -297,3 +298,56 @@ def test_main_job_killed_at_random_moments_always_resumes(tmp_path, tiny_config)
     finished = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert finished.returncode == 0, finished.stderr[-2000:]
     assert json.loads((output / "summary.json").read_text())["timesteps"] == 1536
+
+
+def test_resuming_a_finished_run_changes_nothing(tmp_path, tiny_config, capsys):
+    output = tmp_path / "run"
+    common = dict(env_id="Pendulum-v1", hyperparams=tiny_config, eval_freq=256, eval_episodes=1, save_freq=256)
+    summary = train_walker(output, final_eval_episodes=2, progress_bar=False, **common)
+    files = {path: path.read_bytes() for path in [output / "summary.json", output / "hmfp_Pendulum-v1.zip"]}
+    again = train_walker(output, final_eval_episodes=2, progress_bar=False, resume=True, **common)
+    assert "is finished (512 steps of 512): nothing to resume" in capsys.readouterr().out
+    assert again == summary
+    assert all(path.read_bytes() == content for path, content in files.items())  # neither retrained nor rewritten
+
+
+def test_each_evaluation_is_made_before_the_checkpoint_of_its_step(tmp_path, tiny_config, monkeypatch):
+    # A kill between the two then resumes from the checkpoint before and makes the evaluation again; in the other
+    # order, the resumed run would go on from the new checkpoint, and that evaluation would be missing for good.
+    import sb3_hmfp.callbacks as callbacks
+
+    seen = []
+    on_step = callbacks.RunCheckpointCallback._on_step
+
+    def recording(self):
+        if self.n_calls % self.save_freq == 0:
+            evaluations = tmp_path / "run" / "eval" / "evaluations.npz"
+            seen.append((self.num_timesteps, list(np.load(evaluations)["timesteps"]) if evaluations.exists() else []))
+        return on_step(self)
+
+    monkeypatch.setattr(callbacks.RunCheckpointCallback, "_on_step", recording)
+    common = dict(env_id="Pendulum-v1", hyperparams=tiny_config, eval_episodes=1, final_eval_episodes=1)
+    train_walker(tmp_path / "run", eval_freq=256, save_freq=256, progress_bar=False, **common)
+    assert seen == [(256, [256]), (512, [256, 512])]
+
+
+def test_ctrl_c_says_how_to_resume_in_one_line(tmp_path, tiny_config, monkeypatch, capsys):
+    import sb3_hmfp.walker as walker
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(walker, "train_walker", interrupted)
+    with pytest.raises(SystemExit) as stopped:
+        main(["--env", "Pendulum-v1", "--hyperparams", str(tiny_config), "--output", str(tmp_path / "run")])
+    assert (
+        str(stopped.value)
+        == f"interrupted: rerun with --resume to continue {tmp_path / 'run'} from its newest complete checkpoint"
+    )
+
+
+def test_the_install_guide_names_the_model_file_the_main_job_writes():
+    from sb3_hmfp.walker import model_name
+
+    guide = (pathlib.Path(__file__).parent.parent / "docs" / "guide" / "install.md").read_text()
+    assert f"runs/walker/{model_name('BipedalWalker-v3')}.zip" in guide
