@@ -6,6 +6,7 @@ Gymnasium, so that the main job runs without the ``zoo`` extra.
 
 import difflib
 import importlib
+import importlib.util
 import pathlib
 
 import gymnasium as gym
@@ -78,3 +79,38 @@ def check_output_folder(flag: str, folder: str | pathlib.Path) -> None:
         probe.unlink()
     except OSError as error:
         raise UsageError(f"{flag} {folder} cannot be written to ({error.strerror or error})") from None
+
+
+#: rl-zoo's algorithms that need one kind of action space (the others, such as PPO, A2C or TRPO, take both kinds).
+DISCRETE_ONLY = {"dqn", "qrdqn"}
+CONTINUOUS_ONLY = {"hmfp", "ddpg", "td3", "sac", "tqc", "crossq"}
+
+
+def check_algo_fits_env(flag: str, algo: str, env_id: str) -> None:
+    """Refuse an algorithm that cannot act in the env's action space (DQN on a continuous env, HMFP on a discrete one)."""
+    if algo not in DISCRETE_ONLY | CONTINUOUS_ONLY:
+        return
+    try:
+        env = gym.make(env_id)
+    except gym.error.DependencyNotInstalled as error:  # e.g. a MuJoCo env without gymnasium[mujoco]
+        raise UsageError(f"--env {env_id}: {error}") from None
+    try:
+        action_space = env.action_space
+    finally:
+        env.close()
+    continuous = isinstance(action_space, gym.spaces.Box)
+    if continuous and algo in DISCRETE_ONLY or not continuous and algo in CONTINUOUS_ONLY:
+        needs = "a Discrete" if algo in DISCRETE_ONLY else "a continuous Box"
+        raise UsageError(f"{flag} {algo} needs {needs} action space, but {env_id}'s is {action_space}")
+
+
+def require_zoo(command: str) -> None:
+    """Refuse, in one line naming the extra, an rl-zoo command on an install without the ``zoo`` extra."""
+    if importlib.util.find_spec("rl_zoo3") is None:
+        raise SystemExit(f'error: {command} needs rl-zoo, which the zoo extra installs: pip install "sb3-hmfp[zoo]"')
+
+
+def check_log_folder(flag: str, folder: str | pathlib.Path) -> None:
+    """Refuse a log folder that is a file (rl-zoo would fail deep inside on it)."""
+    if pathlib.Path(folder).exists() and not pathlib.Path(folder).is_dir():
+        raise UsageError(f"{flag} {folder} is a file, not a folder")

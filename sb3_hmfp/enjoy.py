@@ -7,10 +7,13 @@ mean return over the episodes finished within ``-n`` steps.
 
 import sys
 
-from sb3_hmfp.zoo.cli import command_line, prepare_enjoy_args
+from sb3_hmfp.checks import require_zoo
 
 
 def main(argv: list[str] | None = None) -> None:
+    require_zoo("python -m sb3_hmfp.enjoy")
+    from sb3_hmfp.zoo.cli import command_line, prepare_enjoy_args
+
     argv = command_line(prepare_enjoy_args, argv)
     from rl_zoo3.enjoy import enjoy
 

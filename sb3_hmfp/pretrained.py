@@ -6,6 +6,7 @@ The trained BipedalWalker-v3 agent shipped with the package: evaluate it with no
 """
 
 import argparse
+import os
 import pathlib
 
 import numpy as np
@@ -123,6 +124,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--frames", default=None, help="write a PNG strip of frames here")
     parser.add_argument("--gif", default=None, help="write an animated GIF here")
     args = parser.parse_args(argv)
+    if args.episodes < 0:
+        raise SystemExit(f"error: --episodes must be 0 or more, got {args.episodes}")
+    if args.episodes == 0 and not (args.frames or args.gif):
+        raise SystemExit("error: nothing to do: --episodes 0 evaluates nothing, and neither --frames nor --gif is given")
+    for flag, path in (("--frames", args.frames), ("--gif", args.gif)):
+        if path is not None:  # checked before the episode is rendered, not after
+            folder = pathlib.Path(path).resolve().parent
+            if not folder.is_dir() or not os.access(folder, os.W_OK):
+                raise SystemExit(f"error: {flag} {path}: the folder {folder} does not exist or cannot be written to")
     if args.episodes > 0:
         mean, std = evaluate(args.episodes, args.seed)
         print(f"Shipped HMFP walker on BipedalWalker-v3: mean return {mean:.1f} +/- {std:.1f} over {args.episodes} episodes")

@@ -7,10 +7,13 @@ import os
 import runpy
 import sys
 
-from sb3_hmfp.zoo.cli import command_line, prepare_enjoy_args
+from sb3_hmfp.checks import require_zoo
 
 
 def main(argv: list[str] | None = None) -> None:
+    require_zoo("python -m sb3_hmfp.record_video")
+    from sb3_hmfp.zoo.cli import command_line, prepare_enjoy_args
+
     argv = command_line(prepare_enjoy_args, argv)
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # no display needed
     sys.argv = ["sb3_hmfp.record_video", *argv]

@@ -7,12 +7,17 @@ without ``--storage`` keeps its study in an Optuna journal file, ``<log-folder>/
 under the study name ``<algo>_<env>``, so that running the same command again continues it.
 """
 
+import signal
 import sys
+from typing import Any
 
-from sb3_hmfp.zoo.cli import command_line, hide_password, prepare_train_args, sweep_storage
+from sb3_hmfp.checks import require_zoo
 
 
 def main(argv: list[str] | None = None) -> None:
+    require_zoo("python -m sb3_hmfp.train")
+    from sb3_hmfp.zoo.cli import command_line, hide_password, prepare_train_args
+
     argv = command_line(prepare_train_args, argv)
     import torch as th
     from rl_zoo3.train import train
@@ -29,11 +34,32 @@ def main(argv: list[str] | None = None) -> None:
         if failed:
             print(f"Marked as failed the trials {failed}, whose workers died while running them")
     sys.argv = ["sb3_hmfp.train", *argv]
-    train()
+    # rl-zoo catches Ctrl-C (it saves the model so far, or ends the sweep) and exits 0, as if all went well: note it.
+    interrupted = []
+
+    def on_interrupt(signum: int, frame: Any) -> None:
+        interrupted.append(signum)
+        signal.default_int_handler(signum, frame)
+
+    previous = signal.signal(signal.SIGINT, on_interrupt)
+    try:
+        train()
+    except ValueError as error:  # HMFP's own check of a hyperparameter (-params n_steps:0): its one line
+        if not str(error).startswith("HMFP"):
+            raise
+        raise SystemExit(f"error: {error}") from None
+    except KeyboardInterrupt:
+        interrupted.append(signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if interrupted:
+        raise SystemExit("interrupted: rl-zoo kept what was done (the model so far; a sweep, its finished trials)")
 
 
 def journal_sweep(argv: list[str]) -> tuple[str, str] | None:
     """(journal file, study name) of a sweep on a journal file (None: no sweep, or a database storage)."""
+    from sb3_hmfp.zoo.cli import sweep_storage
+
     sweep = sweep_storage(argv)
     return sweep if sweep is not None and sweep[0].endswith(".log") else None
 

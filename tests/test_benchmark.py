@@ -444,6 +444,8 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-envs", "0"], "--eval-envs must be a positive number, got 0"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--seeds", "0", "1", "0"], "--seeds names 0 more than once"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "ppo", "hmfp"], "--algos names hmfp more than once"),
+        # Refused before HMFP's runs train, not after them with a traceback and no report.
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "dqn"], "--algos dqn needs a Discrete action space, but Pendulum-v1's"),
     ],
 )
 def test_bad_input(args, message, tmp_path, capsys):
@@ -954,3 +956,15 @@ def test_git_state_leaves_result_folders_out_of_uncommitted_changes(tmp_path):
     outside.mkdir()
     assert suite.git_state(outside) == ("", False)
     assert suite.git_state(tmp_path.parent / "no-such-folder") == ("", False)
+
+
+def test_ctrl_c_ends_the_benchmark_in_one_line_that_says_how_to_resume(tmp_path, monkeypatch):
+    from sb3_hmfp.benchmark import __main__ as command
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(command, "run_suite", interrupted)
+    with pytest.raises(SystemExit) as stopped:
+        benchmark_main([*TINY, "--output", str(tmp_path / "x")])
+    assert str(stopped.value) == "interrupted: run the same command again to resume each run from its newest checkpoint"

@@ -1,6 +1,7 @@
 """The trained walker shipped with the package loads with no training, walks, and can be drawn headless."""
 
 import numpy as np
+import pytest
 
 from sb3_hmfp.pretrained import AGENT_DIR, evaluate, main, record_frames
 
@@ -86,3 +87,24 @@ def test_evaluate_model_loads_the_model_and_statistics_it_is_given(tmp_path):
         script.main(["--model", str(model), "--episodes", "1"])
     with pytest.raises(SystemExit):
         script.main(["--model", str(tmp_path / "missing.zip"), "--stats", str(stats), "--episodes", "1"])
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--episodes", "-3"], "error: --episodes must be 0 or more, got -3"),
+        (["--episodes", "0"], "error: nothing to do: --episodes 0 evaluates nothing, and neither --frames nor --gif is given"),
+        (["--episodes", "0", "--gif", "/no/such/folder/walker.gif"], "error: --gif /no/such/folder/walker.gif: the folder"),
+    ],
+)
+def test_bad_input_is_refused_before_any_episode_runs(args, message, monkeypatch):
+    from sb3_hmfp import pretrained
+
+    def no_episode(*args, **kwargs):
+        raise AssertionError("an episode ran before the input was checked")
+
+    monkeypatch.setattr(pretrained, "evaluate", no_episode)
+    monkeypatch.setattr(pretrained, "record_frames", no_episode)
+    with pytest.raises(SystemExit) as stopped:
+        pretrained.main(args)
+    assert str(stopped.value).startswith(message)

@@ -3,6 +3,7 @@
 import os
 import pathlib
 import random
+import re
 import signal
 import socket
 import subprocess
@@ -412,3 +413,95 @@ def test_hmfp_learning_rates_take_rl_zoo_linear_schedules():
     assert model.actor_lr_schedule(0.25) == pytest.approx(2.5e-5)
     with pytest.raises(ValueError, match="actor_learning_rate: 'exp_1e-4'"):
         ExperimentManager._preprocess_schedules({"actor_learning_rate": "exp_1e-4"})
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--algo", "dqn", "--env", "Pendulum-v1"], "--algo dqn needs a Discrete action space, but Pendulum-v1's is Box"),
+        (["--algo", "hmfp", "--env", "Pendulum-v1", "-n", "-1"], "-n/--n-timesteps must be a positive number, got -1"),
+        (
+            ["--algo", "hmfp", "--env", "Pendulum-v1", "-params", "learning_rate:float('nan')"],
+            "learning_rate must be a finite number, got nan",
+        ),
+    ],
+    ids=["dqn-on-continuous", "budget-minus-one", "nan-learning-rate"],
+)
+def test_train_arguments_rl_zoo_would_fail_on_deep_inside_are_refused_in_one_line(args, message):
+    from sb3_hmfp.checks import UsageError
+    from sb3_hmfp.zoo.cli import prepare_train_args
+
+    with pytest.raises(UsageError, match=re.escape(message)):
+        prepare_train_args(args)
+
+
+def test_an_algorithm_for_the_other_kind_of_action_space_is_refused():
+    from sb3_hmfp.checks import UsageError, check_algo_fits_env
+
+    with pytest.raises(UsageError, match="--algo hmfp needs a continuous Box action space, but CartPole-v1's is Discrete"):
+        check_algo_fits_env("--algo", "hmfp", "CartPole-v1")
+    check_algo_fits_env("--algo", "ppo", "CartPole-v1")  # PPO takes both
+    check_algo_fits_env("--algo", "sac", "Pendulum-v1")
+
+
+def test_a_log_folder_that_is_a_file_and_a_run_that_does_not_exist_are_refused(tmp_path):
+    from sb3_hmfp.checks import UsageError
+    from sb3_hmfp.zoo.cli import prepare_enjoy_args, prepare_train_args
+
+    a_file = tmp_path / "logs"
+    a_file.write_text("")
+    with pytest.raises(UsageError, match=f"-f/--log-folder {re.escape(str(a_file))} is a file, not a folder"):
+        prepare_train_args(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", str(a_file)])
+    with pytest.raises(UsageError, match="is a file, not a folder"):
+        prepare_enjoy_args(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", str(a_file)])
+    (tmp_path / "runs" / "hmfp" / "Pendulum-v1_1").mkdir(parents=True)
+    with pytest.raises(UsageError, match=r"--exp-id 3: no run .*Pendulum-v1_3 \(runs there: Pendulum-v1_1\)"):
+        prepare_enjoy_args(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", str(tmp_path / "runs"), "--exp-id", "3"])
+    with pytest.raises(UsageError, match="no hmfp run for MountainCarContinuous-v0 in"):
+        prepare_enjoy_args(["--algo", "hmfp", "--env", "MountainCarContinuous-v0", "-f", str(tmp_path / "runs")])
+    prepare_enjoy_args(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", str(tmp_path / "runs"), "--exp-id", "1"])
+
+
+def test_a_hyperparameter_hmfp_refuses_ends_train_in_one_line(tmp_path, capsys):
+    from sb3_hmfp.train import main
+
+    with pytest.raises(SystemExit) as stopped:
+        main(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", str(tmp_path), "-n", "64", "-params", "n_steps:0"])
+    assert str(stopped.value) == "error: HMFP: n_steps must be an integer >= 1, got n_steps=0"
+
+
+def test_the_rl_zoo_commands_name_the_zoo_extra_when_it_is_missing(monkeypatch):
+    import sys
+
+    from sb3_hmfp import enjoy, record_video, train
+
+    monkeypatch.setitem(sys.modules, "rl_zoo3", None)  # as on an install without the zoo extra
+    for module, command in ((train, "train"), (enjoy, "enjoy"), (record_video, "record_video")):
+        with pytest.raises(SystemExit) as stopped:
+            module.main(["--algo", "hmfp", "--env", "Pendulum-v1"])
+        assert str(stopped.value) == (
+            f'error: python -m sb3_hmfp.{command} needs rl-zoo, which the zoo extra installs: pip install "sb3-hmfp[zoo]"'
+        )
+
+
+def test_ctrl_c_that_rl_zoo_swallows_still_ends_train_with_a_failure_status(tmp_path, monkeypatch):
+    import signal
+
+    import rl_zoo3.train
+
+    from sb3_hmfp.train import main
+
+    def rl_zoo_train():  # as rl-zoo's ExperimentManager does: Ctrl-C ends the learning or the sweep, quietly
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            pass
+
+    monkeypatch.setattr(rl_zoo3.train, "train", rl_zoo_train)
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        with pytest.raises(SystemExit) as stopped:
+            main(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", str(tmp_path)])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert str(stopped.value).startswith("interrupted: rl-zoo kept what was done")  # a message: exit status 1, not 0

@@ -124,6 +124,8 @@ def main(argv: list[str] | None = None) -> None:
         print(write_report(output))
     except (UsageError, FileNotFoundError) as error:
         raise SystemExit(f"error: {error}") from None
+    except KeyboardInterrupt:
+        raise SystemExit("interrupted: run the same command again to resume each run from its newest checkpoint") from None
 
 
 if __name__ == "__main__":

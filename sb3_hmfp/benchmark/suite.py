@@ -19,7 +19,7 @@ from importlib import metadata
 
 from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, check_resumable, is_finished, run
 from sb3_hmfp.checkpoints import write_json_atomically
-from sb3_hmfp.checks import UsageError, check_distinct, check_env, check_positive
+from sb3_hmfp.checks import UsageError, check_algo_fits_env, check_distinct, check_env, check_positive
 from sb3_hmfp.zoo.cli import check_algo, check_config_entry, config_path
 
 #: What must be the same for two commands to share a results folder (budget, algos and seeds may grow).
@@ -191,6 +191,7 @@ def make_specs(
         path = config_path(algo, hmfp_config if algo == "hmfp" else None)
         if path is not None:
             check_config_entry(path, env_id)
+        check_algo_fits_env("--algos", algo, env_id)
     if threshold is None:
         threshold = THRESHOLDS.get(env_id)
     return [

@@ -8,6 +8,7 @@ default, and turns rl-zoo's deep tracebacks on bad input into one clear line.
 
 import argparse
 import inspect
+import math
 import os
 import pathlib
 import random
@@ -18,7 +19,15 @@ from collections.abc import Callable
 from typing import Any
 
 from sb3_hmfp import HMFP
-from sb3_hmfp.checks import UsageError, check_env, check_positive, close_matches, read_yml
+from sb3_hmfp.checks import (
+    UsageError,
+    check_algo_fits_env,
+    check_env,
+    check_log_folder,
+    check_positive,
+    close_matches,
+    read_yml,
+)
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, EXPERIMENT_KEYS
 from sb3_hmfp.hmfp.hyperparameters import RENAMED_PARAMETERS
 from sb3_hmfp.zoo.registration import ALGO_NAME, register
@@ -96,12 +105,15 @@ def check_params_values(items: list[str]) -> None:
         if not sep or not name:
             raise UsageError(f"-params {item!r}: expected name:value")
         try:
-            eval(value, dict(vars(rl_zoo3_utils)))  # as rl-zoo's StoreDict evaluates it, in rl_zoo3.utils' namespace
+            evaluated = eval(value, dict(vars(rl_zoo3_utils)))  # as rl-zoo's StoreDict evaluates it, in its namespace
         except Exception as error:
             hint = f" (a schedule is a string: {name}:\"'{value}'\")" if value.startswith("lin_") else ""
             raise UsageError(
                 f"-params {item!r}: {value!r} is not a value rl-zoo can read ({type(error).__name__}){hint}"
             ) from None
+        if isinstance(evaluated, float) and not math.isfinite(evaluated):
+            # A schedule wrapper (rl-zoo wraps every learning rate) would hide it from HMFP's own check.
+            raise UsageError(f"-params {item!r}: {name} must be a finite number, got {evaluated}")
 
 
 def default_storage(log_folder: str, algo: str, env_id: str) -> str:
@@ -254,21 +266,26 @@ def prepare_train_args(argv: list[str]) -> list[str]:
     """
     register()
     if any(flag in argv for flag in ("-h", "--help")):
+        print("sb3_hmfp.train: rl-zoo's train, with --algo hmfp; -n/--n-timesteps, when given, must be >= 1 (left out: the")
+        print("config's n_timesteps). rl-zoo's flags:")
         return argv
     argv = split_equals(argv)
     try:
         args, _ = _train_parser().parse_known_args(argv)
     except SystemExit:
         raise UsageError("bad arguments (see --help)") from None
-    if args.n_timesteps != -1:  # rl-zoo's "not given": the config's budget; 0 or less would silently mean that too
+    if args.n_timesteps != -1 or given("-n", "--n-timesteps", argv):
+        # Left out, rl-zoo's -1 means the config's budget; given, -1, 0 or less would silently mean that too.
         check_positive("-n/--n-timesteps", args.n_timesteps)
     if args.optimize_hyperparameters:
         check_positive("--n-trials", args.n_trials)
     check_algo(args.algo)
     check_env(args.env, args.gym_packages)
+    check_log_folder("-f/--log-folder", args.log_folder)
     path = config_path(args.algo, args.conf_file)
     if path is not None:
         check_config_entry(path, args.env)
+    check_algo_fits_env("--algo", args.algo, args.env)
     argv = list(argv)
     if args.algo == ALGO_NAME and args.conf_file is None:
         argv += ["--conf-file", str(DEFAULT_HYPERPARAMS)]
@@ -291,8 +308,13 @@ def prepare_train_args(argv: list[str]) -> list[str]:
     return argv
 
 
+def given(short: str, long: str, argv: list[str]) -> bool:
+    """Whether a flag is on the command line (as ``-n 5``, ``--n-timesteps 5`` or ``--n-timesteps=5``)."""
+    return any(token in (short, long) or token.startswith(long + "=") for token in argv)
+
+
 def prepare_enjoy_args(argv: list[str]) -> list[str]:
-    """Check ``rl_zoo3.enjoy`` arguments (algorithm and env names)."""
+    """Check ``rl_zoo3.enjoy`` arguments (algorithm and env names, the log folder and the run it names)."""
     register()
     if any(flag in argv for flag in ("-h", "--help")):
         return argv
@@ -300,7 +322,20 @@ def prepare_enjoy_args(argv: list[str]) -> list[str]:
     parser.add_argument("--algo", default="ppo")
     parser.add_argument("--env", default="CartPole-v1")
     parser.add_argument("--gym-packages", nargs="+", default=[])
-    args, _ = parser.parse_known_args(argv)
+    parser.add_argument("-f", "--folder", default="rl-trained-agents")
+    parser.add_argument("--exp-id", type=int, default=0)
+    try:
+        args, _ = parser.parse_known_args(split_equals(argv))
+    except SystemExit:
+        raise UsageError("bad arguments (see --help)") from None
     check_algo(args.algo)
     check_env(args.env, args.gym_packages)
+    check_log_folder("-f/--folder", args.folder)
+    runs = pathlib.Path(args.folder) / args.algo
+    found = sorted(runs.glob(f"{args.env}_*")) if runs.is_dir() else []
+    if args.exp_id == 0 and not found and pathlib.Path(args.folder).is_dir() and args.folder != "rl-trained-agents":
+        raise UsageError(f"no {args.algo} run for {args.env} in {args.folder} (looked for {runs / (args.env + '_*')})")
+    if args.exp_id > 0 and not (runs / f"{args.env}_{args.exp_id}").is_dir():
+        names = ", ".join(path.name for path in found) or "none"
+        raise UsageError(f"--exp-id {args.exp_id}: no run {runs / f'{args.env}_{args.exp_id}'} (runs there: {names})")
     return argv
