@@ -70,3 +70,33 @@ def test_layer_norm_critic_normalises_each_hidden_layer_and_survives_save_load(t
     )
     plain = filled_model(policy_kwargs=dict(net_arch=dict(pi=[16], vf=[16], qf=[32])))
     assert not any(isinstance(m, th.nn.LayerNorm) for m in plain.policy.critic.modules())
+
+
+def test_gsde_explores_with_noise_held_over_the_rollout_and_a_function_of_the_state():
+    """
+    gSDE (``use_sde``), MountainCarContinuous-v0's exploration: the noise is ``latent(s) · W`` with the matrix ``W``
+    drawn at the rollout's start, so within a rollout the same state gets the same perturbed action (a consistent,
+    state-dependent push, where independent Gaussian noise averages out), a new rollout draws another ``W``, and
+    ``log_std_init`` sets its size. The deterministic action, which the evaluations and the DPG step use, has none.
+    """
+    model = HMFP(
+        "MlpPolicy",
+        "MountainCarContinuous-v0",
+        use_sde=True,
+        n_steps=64,
+        batch_size=64,
+        policy_kwargs=dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[32])),
+        seed=0,
+    )
+    policy = model.policy
+    observations = th.as_tensor(np.stack([model.observation_space.sample() for _ in range(32)]))
+    policy.reset_noise(1)
+    with th.no_grad():
+        first, again = policy(observations)[0], policy(observations)[0]
+        policy.reset_noise(1)
+        redrawn = policy(observations)[0]
+        mean = policy.get_distribution(observations).mode()
+    assert th.equal(first, again)  # held: one state, one action, until the noise is drawn again
+    assert not th.allclose(first, redrawn)
+    assert float((first - mean).std()) > 0.3  # wide: the perturbed actions reach far across the [-1, 1] range
+    np.testing.assert_array_equal(model.predict(observations.numpy(), deterministic=True)[0], mean.clamp(-1, 1).numpy())

@@ -48,7 +48,7 @@ class HMFP(Persistence, PPO):
     :param ent_coef: Entropy coefficient of the PPO loss
     :param vf_coef: Value-function coefficient of the PPO loss
     :param max_grad_norm: Maximum gradient norm of the PPO step
-    :param use_sde: Whether to use generalised State Dependent Exploration (gSDE)
+    :param use_sde: Whether to explore with gSDE: noise a function of the state, held over ``sde_sample_freq`` steps
     :param sde_sample_freq: Sample a new gSDE noise matrix every n steps (-1: only at rollout start)
     :param rollout_buffer_class: Rollout buffer class (None: chosen from the observation space)
     :param rollout_buffer_kwargs: Keyword arguments for the rollout buffer
