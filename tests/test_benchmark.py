@@ -968,3 +968,15 @@ def test_ctrl_c_ends_the_benchmark_in_one_line_that_says_how_to_resume(tmp_path,
     with pytest.raises(SystemExit) as stopped:
         benchmark_main([*TINY, "--output", str(tmp_path / "x")])
     assert str(stopped.value) == "interrupted: run the same command again to resume each run from its newest checkpoint"
+
+
+def test_the_reports_iqm_is_rliables_to_the_last_bit():
+    from rliable import metrics
+
+    from sb3_hmfp.benchmark.report import iqm
+
+    generator = np.random.default_rng(0)
+    for size in [1, 2, 3, 4, 5, 7, 8, 10, 17, 100]:
+        for scores in (generator.normal(size=size) * 100, np.round(generator.normal(size=size)), np.arange(size)):
+            assert iqm(scores) == metrics.aggregate_iqm(scores)
+            assert iqm(scores.reshape(-1, 1)) == metrics.aggregate_iqm(scores.reshape(-1, 1))

@@ -17,15 +17,26 @@ SPEED_TOLERANCE = 1.5
 ALGO_ORDER = ("hmfp", "ppo", "ddpg", "td3", "sac", "tqc", "crossq")
 
 
+def iqm(scores: np.ndarray) -> float:
+    """
+    rliable's ``metrics.aggregate_iqm`` (SciPy's 25% trimmed mean over every score), computed as SciPy computes it
+    (the same partition and mean, so the same float) without the per-call argument handling of SciPy's wrapper,
+    which took ~0.4 ms of each of the bootstrap's hundreds of thousands of calls: nine tenths of a report's time.
+    """
+    flat = np.asarray(scores).ravel()
+    if not np.issubdtype(flat.dtype, np.floating):
+        flat = flat.astype(np.float64)
+    low = int(0.25 * flat.size)
+    high = flat.size - low
+    return np.mean(np.partition(flat, (low, high - 1))[low:high])
+
+
 def iqm_interval(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[float, float, float]:
     """IQM of ``scores`` (one per run) with its 95% stratified-bootstrap interval (rliable)."""
     from rliable import library as rly
-    from rliable import metrics
 
     np.random.seed(seed)  # rliable draws its bootstrap from numpy's global generator
-    points, intervals = rly.get_interval_estimates(
-        {"x": scores.reshape(-1, 1)}, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps
-    )
+    points, intervals = rly.get_interval_estimates({"x": scores.reshape(-1, 1)}, lambda x: np.array([iqm(x)]), reps=reps)
     return float(points["x"][0]), float(intervals["x"][0][0]), float(intervals["x"][1][0])
 
 
@@ -113,13 +124,12 @@ def iqm_curves(scores: np.ndarray, reps: int = 500, seed: int = 0) -> tuple[np.n
     rliable draws its sample-efficiency curves.
     """
     from rliable import library as rly
-    from rliable import metrics
 
     np.random.seed(seed)
     frames = scores.shape[1]
     points, intervals = rly.get_interval_estimates(
         {"x": scores.reshape(scores.shape[0], 1, frames)},
-        lambda x: np.array([metrics.aggregate_iqm(x[..., frame]) for frame in range(frames)]),
+        lambda x: np.array([iqm(x[..., frame]) for frame in range(frames)]),
         reps=reps,
     )
     return points["x"], intervals["x"][0], intervals["x"][1]
