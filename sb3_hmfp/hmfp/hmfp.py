@@ -1,6 +1,5 @@
 """HMFP: one actor trained by PPO's clipped surrogate and by DDPG's deterministic policy gradient."""
 
-import pathlib
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -12,8 +11,10 @@ from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import FloatSchedule, get_parameters_by_name, polyak_update, update_learning_rate
 
-from sb3_hmfp.hmfp import averaged_policy, from_ppo, replay
+from sb3_hmfp.hmfp import averaged_policy, replay
 from sb3_hmfp.hmfp.critics import critic_variant
+from sb3_hmfp.hmfp.from_ppo import FROM_PPO_WARMUP_PHASES, PPO_HYPERPARAMETERS
+from sb3_hmfp.hmfp.from_ppo import from_ppo as continue_from_ppo
 from sb3_hmfp.hmfp.hyperparameters import check_env_fits, check_hyperparameters, migrate_saved_attributes, renamed_parameters
 from sb3_hmfp.hmfp.losses import frozen_parameters, polyak_update_foreach
 from sb3_hmfp.hmfp.persistence import Persistence
@@ -425,21 +426,9 @@ class HMFP(Persistence, PPO):
         )
 
     #: How many off-policy phases of critic-only updates ``from_ppo`` gives a new critic before it steers the actor.
-    FROM_PPO_WARMUP_PHASES = from_ppo.FROM_PPO_WARMUP_PHASES
+    FROM_PPO_WARMUP_PHASES = FROM_PPO_WARMUP_PHASES
     #: PPO's hyperparameters that ``from_ppo`` carries over (unless given again).
-    PPO_HYPERPARAMETERS = from_ppo.PPO_HYPERPARAMETERS
-
-    @classmethod
-    def from_ppo(
-        cls: type[SelfHMFP],
-        ppo: PPO | str | pathlib.Path,
-        env: GymEnv | None = None,
-        vec_normalize: str | pathlib.Path | None = None,
-        device: th.device | str = "auto",
-        **hmfp_kwargs: Any,
-    ) -> SelfHMFP:
-        """
-        Continue a trained PPO model as HMFP (its actor, value head, statistics and step count carried over; a new
-        critic that warms up first): ``sb3_hmfp.hmfp.from_ppo.from_ppo``, whose docstring gives the arguments.
-        """
-        return from_ppo.from_ppo(cls, ppo, env, vec_normalize, device, **hmfp_kwargs)
+    PPO_HYPERPARAMETERS = PPO_HYPERPARAMETERS
+    #: ``HMFP.from_ppo(ppo, env=None, vec_normalize=None, device="auto", **hmfp_kwargs)``: a trained PPO model continued
+    #: as HMFP (``sb3_hmfp.hmfp.from_ppo.from_ppo``, whose docstring it shows).
+    from_ppo = classmethod(continue_from_ppo)
