@@ -104,26 +104,33 @@ LunarLanderContinuous-v3:
   target_noise_clip: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[256, 256]))"
 
-# rl-zoo's tuned PPO entry (gSDE, tiny rollouts) plus 2 off-policy updates per 8-step rollout, hand-set; not solved
-# (-2.0 at 20k steps, seed 0, no result folder): benchmarks/NOTES.md.
+# rl-zoo's PPO entry for the env (gamma 0.9999, gae_lambda 0.9, clip 0.1, its entropy and value coefficients, normalised
+# observations and rewards) with gSDE noise held over each 64-step rollout and sized to reach the action bounds
+# (log_std_init -1), on 4 envs, TD3's critic options and 64 off-policy updates of 256 per rollout; 3 seeds at 100k:
+# benchmarks/results/MountainCarContinuous-v0-gsde-wide-noise (IQM 94.0 [93.7, 94.4], every seed >= 93.7).
 MountainCarContinuous-v0:
-  n_timesteps: !!float 20000
+  n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
   normalize: true
-  n_envs: 1
-  n_steps: 8
-  batch_size: 8
-  n_epochs: 10
+  n_envs: 4
+  n_steps: 64
+  batch_size: 64
+  n_epochs: 4
   gamma: 0.9999
   gae_lambda: 0.9
-  learning_rate: !!float 7.77e-05
+  learning_rate: !!float 3e-4
   ent_coef: 0.00429
   clip_range: 0.1
   max_grad_norm: 5
   vf_coef: 0.19
   use_sde: True
   critic_learning_rate: !!float 1e-3
+  buffer_size: 100000
   learning_starts: 1000
-  off_policy_batch_size: 64
-  n_off_policy_updates: 2
-  policy_kwargs: "dict(log_std_init=-3.29, ortho_init=False)"
+  off_policy_batch_size: 256
+  n_off_policy_updates: 64
+  n_critics: 2
+  policy_delay: 2
+  target_policy_noise: 0.2
+  target_noise_clip: 0.5
+  policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[256, 256]))"
