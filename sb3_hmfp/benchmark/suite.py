@@ -43,9 +43,9 @@ def machine_speed(env_steps: int = 200, updates: int = 20, repeats: int = 5) -> 
     does not count): random-action steps of BipedalWalker-v3 (Python and Box2D, the rollout's cost) and Adam
     updates of a 256-256 MLP on a 256-sample batch with one torch thread (the off-policy update's cost). Each
     workload is timed ``repeats`` times and its fastest repeat kept, as ``timeit`` does: runs beside it still slow
-    a repeat through the caches they share (on one loaded Xeon, single 1000-step probes ranged over 1.8x, the
-    fastest of 5 repeats of 200 steps over 1.1x; the updates' over 1.3x). Two machines with the same CPU model
-    name can differ severalfold in both; wall-clock figures compare only between commands whose speeds agree.
+    a repeat through the caches they share, far less the fastest of several short repeats than one long probe. Two
+    machines with the same CPU model name can differ severalfold in both; wall-clock figures compare only between
+    commands whose speeds agree.
 
     :param env_steps: env steps timed in each repeat
     :param updates: gradient updates timed in each repeat
