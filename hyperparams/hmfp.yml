@@ -79,8 +79,10 @@ BipedalWalkerHardcore-v3:
   tau: 0.005
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
 
-# Hand-set from rl-zoo's PPO entry (gamma 0.99 for the Q target; rl-zoo's DDPG budget) with the walker's 384 updates and
-# 5 epochs; 3 seeds at 100k: benchmarks/results/LunarLanderContinuous-v3-reuse (IQM 125.5 [-12.7, 215.9]).
+# Hand-set from rl-zoo's PPO entry (8 envs x 256 steps, GAE lambda 0.98, entropy 0.01) with 5 PPO epochs, TD3's critic
+# options, 768 off-policy updates of 256 per 2048-step rollout and acting with a Polyak average of the policy
+# (averaged_policy_tau 0.1); 3 seeds at 300k: benchmarks/results/LunarLanderContinuous-v3-768-updates-averaged-policy
+# (IQM 264.1 [260.6, 266.9], every seed >= 260).
 LunarLanderContinuous-v3:
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
@@ -97,12 +99,13 @@ LunarLanderContinuous-v3:
   buffer_size: 300000
   learning_starts: 10000
   off_policy_batch_size: 256
-  n_off_policy_updates: 384
+  n_off_policy_updates: 768
   n_critics: 2
   policy_delay: 2
   target_policy_noise: 0.2
   target_noise_clip: 0.5
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[256, 256]))"
+  averaged_policy_tau: 0.1
 
 # rl-zoo's PPO entry for the env (gamma 0.9999, gae_lambda 0.9, clip 0.1, its entropy and value coefficients, normalised
 # observations and rewards) with gSDE noise held over each 64-step rollout and sized to reach the action bounds
