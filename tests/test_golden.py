@@ -170,8 +170,16 @@ def fingerprint(model: HMFP) -> dict[str, list[float]]:
 
 
 def machine_key() -> str:
-    """Where float results can be compared bit for bit: torch's version, the CPU kernels it dispatches to, the machine."""
-    return f"torch {th.__version__}, {th.backends.cpu.get_cpu_capability()}, {platform.machine()}"
+    """
+    Where float results can be compared bit for bit: the versions of the libraries that compute them (torch, NumPy for
+    the environments, Gymnasium and SB3), the CPU kernels torch dispatches to, and the machine.
+    """
+    import stable_baselines3
+
+    versions = (
+        f"torch {th.__version__}, numpy {np.__version__}, gymnasium {gym.__version__}, sb3 {stable_baselines3.__version__}"
+    )
+    return f"{versions}, {th.backends.cpu.get_cpu_capability()}, {platform.machine()}"
 
 
 def recorded() -> dict[str, Any]:
