@@ -3,6 +3,7 @@
 import os
 
 import gymnasium as gym
+import numpy as np
 import pandas as pd
 import pytest
 import torch as th
@@ -153,3 +154,20 @@ def test_gsde_exploration_with_and_without_squashing(squash_output):
     with th.no_grad():
         mu = model.policy.critic_action(model.policy.obs_to_tensor(model.env.reset())[0])
     assert abs(mu).max() <= 1.0
+
+
+def test_mujoco_env_trains_saves_loads_and_predicts(tmp_path):
+    """The MuJoCo suite (``pip install "sb3-hmfp[mujoco]"``): HalfCheetah-v5 through learn, save, load and predict."""
+    pytest.importorskip("mujoco", reason='the mujoco extra: pip install "sb3-hmfp[mujoco]"')
+    from stable_baselines3.common.env_util import make_vec_env
+
+    env = make_vec_env("HalfCheetah-v5", n_envs=2, seed=0)
+    model = HMFP("MlpPolicy", env, seed=0, n_critics=2, policy_delay=2, target_policy_noise=0.2, **TINY)
+    model.learn(3 * TINY["n_steps"] * 2)
+    assert model._n_critic_updates > 0 and model.replay_buffer.size() > 0
+    model.save(tmp_path / "cheetah.zip")
+    loaded = HMFP.load(tmp_path / "cheetah.zip", env=env)
+    observations = env.reset()
+    actions, _ = loaded.predict(observations, deterministic=True)
+    assert actions.shape == (2, 6) and np.all(np.abs(actions) <= 1.0)
+    np.testing.assert_array_equal(actions, model.predict(observations, deterministic=True)[0])
