@@ -92,8 +92,8 @@ def check_algo_fits_env(flag: str, algo: str, env_id: str) -> None:
         return
     try:
         env = gym.make(env_id)
-    except gym.error.DependencyNotInstalled as error:  # e.g. a MuJoCo env without gymnasium[mujoco]
-        raise UsageError(f"--env {env_id}: {error}") from None
+    except gym.error.DependencyNotInstalled:  # e.g. a MuJoCo env without gymnasium[mujoco]: the later checks say why
+        return
     try:
         action_space = env.action_space
     finally:

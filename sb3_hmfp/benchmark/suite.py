@@ -188,10 +188,10 @@ def make_specs(
         raise UsageError(f"--eval-minutes must be a positive number of training minutes, got {eval_minutes}")
     for algo in algos:
         check_algo(algo)
+        check_algo_fits_env("--algos", algo, env_id)
         path = config_path(algo, hmfp_config if algo == "hmfp" else None)
         if path is not None:
             check_config_entry(path, env_id)
-        check_algo_fits_env("--algos", algo, env_id)
     if threshold is None:
         threshold = THRESHOLDS.get(env_id)
     return [
