@@ -418,14 +418,13 @@ def test_hmfp_learning_rates_take_rl_zoo_linear_schedules():
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--algo", "dqn", "--env", "Pendulum-v1"], "--algo dqn needs a Discrete action space, but Pendulum-v1's is Box"),
         (["--algo", "hmfp", "--env", "Pendulum-v1", "-n", "-1"], "-n/--n-timesteps must be a positive number, got -1"),
         (
             ["--algo", "hmfp", "--env", "Pendulum-v1", "-params", "learning_rate:float('nan')"],
             "learning_rate must be a finite number, got nan",
         ),
     ],
-    ids=["dqn-on-continuous", "budget-minus-one", "nan-learning-rate"],
+    ids=["budget-minus-one", "nan-learning-rate"],
 )
 def test_train_arguments_rl_zoo_would_fail_on_deep_inside_are_refused_in_one_line(args, message):
     from sb3_hmfp.checks import UsageError
@@ -433,6 +432,16 @@ def test_train_arguments_rl_zoo_would_fail_on_deep_inside_are_refused_in_one_lin
 
     with pytest.raises(UsageError, match=re.escape(message)):
         prepare_train_args(args)
+
+
+def test_train_refuses_dqn_on_a_continuous_env(tmp_path):
+    from sb3_hmfp.checks import UsageError
+    from sb3_hmfp.zoo.cli import prepare_train_args
+
+    config = tmp_path / "dqn.yml"  # an entry for the env, so that the config check passes whatever rl-zoo ships
+    config.write_text("Pendulum-v1:\n  n_timesteps: 1000\n  policy: 'MlpPolicy'\n")
+    with pytest.raises(UsageError, match="--algo dqn needs a Discrete action space, but Pendulum-v1's is Box"):
+        prepare_train_args(["--algo", "dqn", "--env", "Pendulum-v1", "-conf", str(config)])
 
 
 def test_an_algorithm_for_the_other_kind_of_action_space_is_refused():

@@ -282,10 +282,10 @@ def prepare_train_args(argv: list[str]) -> list[str]:
     check_algo(args.algo)
     check_env(args.env, args.gym_packages)
     check_log_folder("-f/--log-folder", args.log_folder)
-    check_algo_fits_env("--algo", args.algo, args.env)
     path = config_path(args.algo, args.conf_file)
     if path is not None:
         check_config_entry(path, args.env)
+    check_algo_fits_env("--algo", args.algo, args.env)
     argv = list(argv)
     if args.algo == ALGO_NAME and args.conf_file is None:
         argv += ["--conf-file", str(DEFAULT_HYPERPARAMS)]
