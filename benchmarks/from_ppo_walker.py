@@ -73,9 +73,9 @@ def continue_training(model, arm: str, seed: int, args: argparse.Namespace, out:
         verbose=0,
     )
     start_steps = model.num_timesteps
-    started = time.time()
+    started = time.monotonic()
     model.learn(args.continue_steps, callback=evaluator, reset_num_timesteps=False)
-    minutes = (time.time() - started) / 60
+    minutes = (time.monotonic() - started) / 60
     steps = [int(t) - start_steps for t in evaluator.evaluations_timesteps]
     means = [float(np.mean(r)) for r in evaluator.evaluations_results]
     with open(out / "evaluations.csv", "w", newline="") as f:
@@ -110,7 +110,7 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
         set_random_seed(seed)
         env = make_envs(ENV_ID, entry["n_envs"], seed, ppo_normalize, training=True)
         model = PPO("MlpPolicy", env, seed=seed, **ppo_kwargs)
-        started = time.time()
+        started = time.monotonic()
         model.learn(args.pretrain_steps)
         save_durably(lambda path: model.get_vec_normalize_env().save(str(path)), stats)
         save_durably(model.save, checkpoint)  # last: the phase is done when pretrain.json is written, after it
@@ -119,7 +119,7 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
         write_json_atomically(out / "pretrain.json", {
             "seed": seed,
             "timesteps": model.num_timesteps,
-            "minutes": round((time.time() - started) / 60, 2),
+            "minutes": round((time.monotonic() - started) / 60, 2),
             "return_100_episodes": [round(float(mean), 1), round(float(std), 1)],
         })
         print(f"seed {seed}: PPO pretrained {model.num_timesteps} steps, {mean:.1f} ± {std:.1f}", flush=True)

@@ -27,12 +27,12 @@ def run(mu_bound: str, seed: int, n_timesteps: int, eval_every: int) -> dict:
     model = HMFP("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=entry["n_envs"], seed=seed), seed=seed,
                  **dict(to_hmfp_kwargs(entry), mu_bound=mu_bound))
     eval_env = make_vec_env("Pendulum-v1", n_envs=1, seed=1000 + seed)
-    curve, start = [], time.time()
+    curve, start = [], time.monotonic()
     while model.num_timesteps < n_timesteps:
         model.learn(eval_every, reset_num_timesteps=False)
         mean, _ = evaluate_policy(model, eval_env, n_eval_episodes=10, deterministic=True)
         curve.append((model.num_timesteps, float(mean)))
-    return {"mu_bound": mu_bound, "seed": seed, "curve": curve, "final": curve[-1][1], "seconds": time.time() - start}
+    return {"mu_bound": mu_bound, "seed": seed, "curve": curve, "final": curve[-1][1], "seconds": time.monotonic() - start}
 
 
 def main() -> None:

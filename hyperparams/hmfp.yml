@@ -137,3 +137,36 @@ MountainCarContinuous-v0:
   target_policy_noise: 0.2
   target_noise_clip: 0.5
   policy_kwargs: "dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[256, 256]))"
+
+# MuJoCo (v5 envs). The walker's entry with the critic settings of rl-zoo's TD3 and SAC entries for MuJoCo (Q target
+# discounted by 0.99, a 1M-sample buffer, 10k learning starts, a 256-256 critic), 256-256 policy and value networks
+# and a narrower Gaussian (log_std_init -1); observations normalised for PPO's part, rewards not.
+HalfCheetah-v5: &mujoco
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_envs: 8
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 256
+  batch_size: 64
+  n_epochs: 5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.18
+  ent_coef: 0.0
+  learning_rate: !!float 3e-4
+  actor_learning_rate: !!float 1e-4
+  critic_learning_rate: !!float 1e-3
+  buffer_size: 1000000
+  learning_starts: 10000
+  off_policy_batch_size: 512
+  n_off_policy_updates: 256
+  n_critics: 2
+  policy_delay: 2
+  target_policy_noise: 0.2
+  target_noise_clip: 0.5
+  tau: 0.02
+  off_policy_gamma: 0.99
+  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[256, 256], vf=[256, 256], qf=[256, 256]))"
+  dpg_kl_coef: 10.0
+  dpg_target_kl: 0.02
+  averaged_policy_tau: 0.1

@@ -109,11 +109,11 @@ class RunCheckpointCallback(CheckpointCallback):
         super().__init__(save_freq, save_path, name_prefix=name_prefix, save_replay_buffer=True, save_vecnormalize=True)
         self.train_seconds_before = train_seconds_before
         self.keep = keep
-        self.start = time.time()
+        self.start = time.monotonic()
 
     def train_seconds(self) -> float:
         """Training time of the whole run so far (this piece and the earlier ones)."""
-        return self.train_seconds_before + time.time() - self.start
+        return self.train_seconds_before + time.monotonic() - self.start
 
     def _on_step(self) -> bool:
         saving = self.n_calls % self.save_freq == 0

@@ -394,9 +394,9 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     command = benchmark_command(*options.split(), "--final-eval-episodes", "1", "--refresh", "1", "--output", str(folder))
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint_state = folder / "hmfp_seed1" / "checkpoint" / "state.json"
-    deadline = time.time() + 240
+    deadline = time.monotonic() + 240
     curve_so_far = folder / "hmfp_seed1" / "curve.csv"
-    while time.time() < deadline and not (checkpoint_state.exists() and curve_so_far.exists()):
+    while time.monotonic() < deadline and not (checkpoint_state.exists() and curve_so_far.exists()):
         time.sleep(0.5)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
@@ -434,7 +434,7 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     [
         (["--env", "Pendulum-v1", "--algos", "hmpf"], "unknown --algo 'hmpf' (did you mean 'hmfp'"),
         (["--env", "Pendulum-v9", "--algos", "hmfp"], "unknown --env 'Pendulum-v9'"),
-        (["--env", "Hopper-v5", "--algos", "hmfp"], "hmfp.yml has no entry for 'Hopper-v5'"),
+        (["--env", "Swimmer-v5", "--algos", "hmfp"], "hmfp.yml has no entry for 'Swimmer-v5'"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--max-episodes", "0"], "--max-episodes must be a positive"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--time-budget", "0"], "--time-budget must be a positive"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--time-budget", "inf"], "--time-budget must be a positive"),
@@ -639,13 +639,13 @@ def test_runs_stop_when_the_benchmark_process_is_killed(tmp_path, when):
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     # Killed once the run trains, or while the run's process is still setting up (its folder just made).
     sign = folder / "hmfp_seed0" / ("progress.json" if when == "training" else "")
-    deadline = time.time() + 120
-    while time.time() < deadline and not sign.exists():
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not sign.exists():
         time.sleep(0.05)
     process.kill()  # the benchmark process only, not its run's process
     process.wait()
-    deadline = time.time() + 30
-    while time.time() < deadline and _group_alive(process.pid):
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and _group_alive(process.pid):
         time.sleep(0.5)
     orphaned = _group_alive(process.pid)
     if orphaned:
@@ -828,8 +828,8 @@ def test_time_budgeted_run_resumes_after_a_kill_without_exceeding_its_budget(tmp
     command = benchmark_command(*options)
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoint_state = folder / "hmfp_seed0" / "checkpoint" / "state.json"
-    deadline = time.time() + 240
-    while time.time() < deadline and not (
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and not (
         checkpoint_state.exists() and len(json.loads(checkpoint_state.read_text())["curve"]) >= 2
     ):
         time.sleep(0.2)

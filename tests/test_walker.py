@@ -148,7 +148,7 @@ def test_schedule_strings_become_schedules(tiny_config):
         (["--env", "BipedalWalker-v9"], "unknown --env 'BipedalWalker-v9' (did you mean"),
         (["--env", "Pendulum-v1", "--hyperparams", "BAD_YML"], "bad.yml, line 3 is not valid YAML"),
         (["--env", "Pendulum-v1", "--hyperparams", "missing.yml"], "cannot read the config file missing.yml"),
-        (["--env", "Hopper-v5"], "hmfp.yml has no entry for 'Hopper-v5'"),
+        (["--env", "Swimmer-v5"], "hmfp.yml has no entry for 'Swimmer-v5'"),
     ],
 )
 def test_bad_input_gets_one_line_and_trains_nothing(args, message, tmp_path):

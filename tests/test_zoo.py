@@ -172,8 +172,8 @@ def test_killed_sweep_keeps_its_trials_and_goes_on(tmp_path):
     worker = subprocess.Popen(
         command + ["--n-trials", "100"], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
-    deadline = time.time() + 240
-    while time.time() < deadline:  # kill it in the middle of a trial, after at least one complete trial
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline:  # kill it in the middle of a trial, after at least one complete trial
         if (
             os.path.exists(storage)
             and complete_trials(storage, "resumed")
@@ -210,8 +210,8 @@ def test_sweep_killed_at_random_moments_always_goes_on(tmp_path):
     for kill in range(5):
         worker = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         if kill % 2 == 0:  # inside a trial: once one runs, a random moment later
-            deadline = time.time() + 120
-            while time.time() < deadline and worker.poll() is None:
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and worker.poll() is None:
                 if os.path.exists(storage) and trials_in(storage, "killed", TrialState.RUNNING):
                     break
                 time.sleep(0.1)
@@ -285,7 +285,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
     [
         (["--algo", "hmpf", "--env", "Pendulum-v1"], "unknown --algo 'hmpf' (did you mean 'hmfp'"),
         (["--algo", "hmfp", "--env", "Pendulum-v2"], "unknown --env 'Pendulum-v2' (did you mean 'Pendulum-v1'"),
-        (["--algo", "hmfp", "--env", "HalfCheetah-v5"], "hmfp.yml has no entry for 'HalfCheetah-v5'; its entries are: "),
+        (["--algo", "hmfp", "--env", "Swimmer-v5"], "hmfp.yml has no entry for 'Swimmer-v5'; its entries are: "),
         (
             ["--algo", "hmfp", "--env", "Pendulum-v1", "-params", "n_offpolicy_updates:3"],
             "HMFP takes no hyperparameter 'n_offpolicy_updates' (did you mean 'n_off_policy_updates'",
@@ -378,7 +378,7 @@ def test_hide_password():
 def _create_schema(url: str, start: float) -> None:
     from sb3_hmfp.zoo.cli import ensure_rdb_schema
 
-    time.sleep(max(start - time.time(), 0))  # all workers hit the empty database at the same moment
+    time.sleep(max(start - time.monotonic(), 0))  # all workers hit the empty database at the same moment
     ensure_rdb_schema(url)
 
 
@@ -388,7 +388,7 @@ def test_workers_racing_to_create_the_schema_all_succeed():
     import multiprocessing
 
     with postgres_server() as url:
-        start = time.time() + 3
+        start = time.monotonic() + 3
         context = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(4, mp_context=context) as pool:
             for future in [pool.submit(_create_schema, url, start) for _ in range(4)]:

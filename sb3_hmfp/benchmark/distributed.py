@@ -78,8 +78,8 @@ def open_study(storage: str, study_name: str, specs: list[RunSpec] | None = None
         study = optuna.create_study(study_name=study_name, storage=backend, direction="maximize")
     except optuna.exceptions.DuplicatedStudyError:
         study = optuna.load_study(study_name=study_name, storage=backend)
-        deadline = time.time() + wait_seconds
-        while "specs" not in study.user_attrs and time.time() < deadline:
+        deadline = time.monotonic() + wait_seconds
+        while "specs" not in study.user_attrs and time.monotonic() < deadline:
             time.sleep(1)
         return study
     for spec in specs:

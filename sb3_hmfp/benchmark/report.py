@@ -580,6 +580,17 @@ def machine_lines(meta: dict) -> list[str]:
     return lines
 
 
+def config_entry_lines(runs: dict[str, list[dict]], env_id: str) -> list[str]:
+    """One line for each algorithm whose runs trained with another env's config entry (an earlier version's)."""
+    lines = []
+    for algo, entries in runs.items():
+        names = {((entry["result"] or entry["state"] or {}).get("config_entry")) for entry in entries} - {None, env_id}
+        if names:
+            quoted = ", ".join(f"`{name}`" for name in sorted(names))
+            lines += [f"{algo} trains with its config's {quoted} entry, unchanged: the config has none for {env_id}.", ""]
+    return lines
+
+
 def write_report(folder: str | pathlib.Path) -> str:
     """Rebuild ``report.md``, ``summary.json`` and the figures of a benchmark folder; return the markdown."""
     folder = pathlib.Path(folder)
@@ -601,6 +612,7 @@ def write_report(folder: str | pathlib.Path) -> str:
             "",
             *machine_lines(meta),
             "",
+            *config_entry_lines(load_runs(folder), summary["env_id"]),
             f"Protocol: deterministic evaluation on a separate env every {meta['protocol']['eval_freq']:,} env steps "
             f"({meta['protocol']['eval_episodes']} episodes), final evaluation over {meta['protocol']['final_eval_episodes']} "
             "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "

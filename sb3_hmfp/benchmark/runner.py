@@ -204,15 +204,23 @@ def run_hyperparams(spec: RunSpec) -> dict | None:
     (HMFP's from ``spec.config`` or the shipped ``hmfp.yml``, a peer's from the installed rl-zoo; None: no such
     yml file or entry). Recorded with the run's checkpoints and result, so that a later change is seen.
     """
+    name, entries = config_entry(spec)
+    return None if name is None else json.loads(json.dumps(entries[name], sort_keys=True, default=str))
+
+
+def config_entry(spec: RunSpec) -> tuple[str | None, dict]:
+    """
+    The name of the config entry a run trains with (``sb3_hmfp.zoo.cli.config_entry_name``: the env's own, else an
+    earlier version's, else the file's ``default``; None: no such yml file or entry) and the file's entries.
+    """
     from sb3_hmfp.checks import read_yml
-    from sb3_hmfp.zoo.cli import config_path
+    from sb3_hmfp.zoo.cli import config_entry_name, config_path
 
     path = config_path(spec.algo, spec.config if spec.algo == "hmfp" else None)
     if path is None or not path.is_file():
-        return None
+        return None, {}
     entries = read_yml(path)
-    entry = entries.get(spec.env_id, entries.get("default"))
-    return None if entry is None else json.loads(json.dumps(entry, sort_keys=True, default=str))
+    return config_entry_name(entries, spec.env_id, earlier_version=True), entries
 
 
 def check_resumable(folder: pathlib.Path, specs: list) -> None:
@@ -338,6 +346,12 @@ def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path |
 
     register()
     config = (spec.config or str(DEFAULT_HYPERPARAMS)) if spec.algo == "hmfp" else None
+    name, entries = config_entry(spec)
+    if name not in (None, spec.env_id, "default"):
+        # An earlier version's entry (rl-zoo's HalfCheetah-v4 for HalfCheetah-v5), unchanged, under this env's name,
+        # which is the one ExperimentManager looks up (JSON, which is YAML).
+        config = str(run_dir / "config.yml")
+        write_json_atomically(run_dir / "config.yml", {spec.env_id: entries[name]})
     args = argparse.Namespace(**dataclasses.asdict(spec))
     return ExperimentManager(
         args,
@@ -387,6 +401,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         "curve": [],
         "episodes": [],
         "hyperparams": run_hyperparams(spec),  # a resumed run keeps what it started with (None: not recorded then)
+        "config_entry": config_entry(spec)[0],
     }
     # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the sessions that
     # ran it: what a user waits for. Time after the last checkpoint of a killed session is not counted. A run
@@ -452,7 +467,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         write_curves(run_dir, state)
         sync_best(run_dir, state, int(model.num_timesteps))
 
-    clock = {"start": time.time(), "steps_at_start": int(model.num_timesteps)}
+    clock = {"start": time.monotonic(), "steps_at_start": int(model.num_timesteps)}
     # Given by the benchmark process rather than read here: a benchmark killed while this process started would
     # otherwise leave an orphan whose parent is already init, which nothing stops (and a restarted benchmark
     # would run the same run beside it, in the same folder).
@@ -461,7 +476,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
     def progress(status: str) -> None:
         last = state["curve"][-1] if state["curve"] else None
         trained = model.num_timesteps - clock["steps_at_start"]
-        seconds = time.time() - clock["start"]
+        seconds = time.monotonic() - clock["start"]
         write_json_atomically(
             run_dir / "progress.json",
             {
@@ -493,14 +508,14 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
                 if self.eval_seconds is None
                 else (state["train_seconds"] // self.eval_seconds + 1) * self.eval_seconds
             )
-            self.segment_start = time.time()
+            self.segment_start = time.monotonic()
 
         def _on_step(self) -> bool:
             if parent is not None and os.getppid() != parent:
                 # The benchmark process that started this run was killed: stop now, as it would have had us
                 # stop, rather than go on as an orphan (a restarted benchmark would run this run twice).
                 os._exit(1)
-            trained = state["train_seconds"] + time.time() - self.segment_start
+            trained = state["train_seconds"] + time.monotonic() - self.segment_start
             no_time_left = out_of_time(trained, spec)
             if self.num_timesteps >= self.next_eval or trained >= self.next_eval_seconds or no_time_left:
                 state["train_seconds"] = trained
@@ -509,7 +524,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
                     self.next_eval += spec.eval_freq
                 while self.next_eval_seconds <= trained:
                     self.next_eval_seconds += self.eval_seconds
-                self.segment_start = time.time()
+                self.segment_start = time.monotonic()
             return episodes_left() and not no_time_left
 
         def _evaluate_and_checkpoint(self) -> None:
@@ -531,7 +546,7 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
             progress("running")
 
         def _on_training_end(self) -> None:
-            state["train_seconds"] += time.time() - self.segment_start
+            state["train_seconds"] += time.monotonic() - self.segment_start
 
     progress("running")
     protocol = ProtocolCallback()
@@ -572,6 +587,8 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
         # The config entry it trained with (``run_hyperparams``; None for a run started before it was recorded).
         "hyperparams": state.get("hyperparams"),
+        # The name of that entry: the env's own, or an earlier version's (rl-zoo's HalfCheetah-v4 for HalfCheetah-v5).
+        "config_entry": state.get("config_entry"),
     }
     result["wall_seconds"] = wall_seconds()
     write_json_atomically(run_dir / "result.json", result)  # curve.csv and episodes.csv: written by the last save_checkpoint()

@@ -34,7 +34,7 @@ PROTOCOL_KEYS = (
     "eval_minutes",
 )
 
-PACKAGES = ("sb3-hmfp", "stable-baselines3", "rl-zoo3", "torch", "gymnasium", "numpy", "optuna", "rliable", "box2d")
+PACKAGES = ("sb3-hmfp", "stable-baselines3", "rl-zoo3", "torch", "gymnasium", "numpy", "optuna", "rliable", "box2d", "mujoco")
 
 
 def machine_speed(env_steps: int = 200, updates: int = 20, repeats: int = 5) -> dict:
@@ -191,7 +191,7 @@ def make_specs(
         check_algo_fits_env("--algos", algo, env_id)
         path = config_path(algo, hmfp_config if algo == "hmfp" else None)
         if path is not None:
-            check_config_entry(path, env_id)
+            check_config_entry(path, env_id, earlier_version=True)
     if threshold is None:
         threshold = THRESHOLDS.get(env_id)
     return [

@@ -77,12 +77,40 @@ def config_path(algo: str, conf_file: str | None) -> pathlib.Path | None:
     return pathlib.Path(rl_zoo3.__file__).parent / "hyperparams" / f"{algo}.yml"
 
 
-def check_config_entry(path: pathlib.Path, env_id: str) -> None:
+def config_entry_name(entries: dict, env_id: str, earlier_version: bool = False) -> str | None:
+    """
+    The entry of an rl-zoo yml file that ``env_id`` trains with: its own, else (with ``earlier_version``) that of the
+    newest earlier version of the same env, else the file's ``default``.
+
+    :param entries: the file's entries
+    :param env_id: a Gymnasium id (``HalfCheetah-v5``)
+    :param earlier_version: whether an earlier version's entry stands in for a missing one (rl-zoo names its MuJoCo
+        entries for the v4 envs, which a benchmark runs unchanged on v5)
+    :return: the entry's name (None: the file has none for ``env_id``)
+    """
+    if env_id in entries:
+        return env_id
+    match = re.fullmatch(r"(.+)-v(\d+)", env_id)
+    if earlier_version and match:
+        name, version = match[1], int(match[2])
+        for earlier in range(version - 1, -1, -1):
+            if f"{name}-v{earlier}" in entries:
+                return f"{name}-v{earlier}"
+    return "default" if "default" in entries else None
+
+
+def check_config_entry(path: pathlib.Path, env_id: str, earlier_version: bool = False) -> str:
+    """
+    :return: the name of the entry of the yml file at ``path`` that ``env_id`` trains with (see ``config_entry_name``)
+    :raises UsageError: naming the file when it is missing or has no such entry
+    """
     if not path.is_file():
         raise UsageError(f"config file {path} does not exist")
     entries = read_yml(path)
-    if env_id not in entries and "default" not in entries:
+    name = config_entry_name(entries, env_id, earlier_version)
+    if name is None:
         raise UsageError(f"{path} has no entry for {env_id!r}; its entries are: {', '.join(sorted(entries))}")
+    return name
 
 
 def check_hmfp_hyperparams(overrides: dict[str, Any]) -> None:
