@@ -232,6 +232,58 @@ def test_evaluations_step_several_envs_together_and_measure_every_episode(tmp_pa
     assert json.loads((folder / "hmfp_seed2" / "result.json").read_text())["spec"]["eval_envs"] == 1
 
 
+def test_a_step_of_the_system_clock_leaves_training_and_wall_clock_seconds_alone(tmp_path, monkeypatch):
+    # The system clock may be set forward while a run trains (NTP, a resumed virtual machine): every duration is
+    # measured on the monotonic clock, so that training seconds stay within the run's wall-clock.
+    from sb3_hmfp.benchmark.runner import run
+    from sb3_hmfp.benchmark.suite import make_specs
+
+    real, steps = time.time, iter(range(10**9))
+    monkeypatch.setattr(time, "time", lambda: real() + 60.0 * next(steps))  # a minute forward at every reading
+    (spec,) = make_specs("Pendulum-v1", ["hmfp"], [0], 1024, 512, 1, 1, None)
+    result = run(spec, tmp_path / "pendulum")
+    curve = read_csv(tmp_path / "pendulum" / spec.name / "curve.csv")
+    assert 0 < result["train_seconds"] < result["wall_seconds"] < 600
+    assert all(0 < point["train_seconds"] < point["wall_seconds"] < 600 for point in curve)
+
+
+def test_a_peer_without_an_entry_for_the_env_trains_with_its_earlier_versions_entry_and_the_report_says_so(tmp_path):
+    from sb3_hmfp.benchmark.report import write_report
+    from sb3_hmfp.benchmark.runner import run_hyperparams
+    from sb3_hmfp.benchmark.suite import make_specs
+    from sb3_hmfp.checks import read_yml
+    from sb3_hmfp.zoo.cli import config_path
+
+    # rl-zoo names its MuJoCo entries for the v4 envs; a benchmark on v5 trains PPO with them, unchanged.
+    (spec,) = make_specs("HalfCheetah-v5", ["ppo"], [0], 256, 128, 1, 1, None)
+    assert run_hyperparams(spec) == json.loads(json.dumps(read_yml(config_path("ppo", None))["HalfCheetah-v4"]))
+    pytest.importorskip("mujoco")
+    folder = tmp_path / "cheetah"
+    benchmark_main(
+        [
+            "--env",
+            "HalfCheetah-v5",
+            "--algos",
+            "ppo",
+            "--seeds",
+            "0",
+            "--n-timesteps",
+            "256",
+            "--eval-freq",
+            "128",
+            "--eval-episodes",
+            "1",
+            "--final-eval-episodes",
+            "1",
+            "--output",
+            str(folder),
+        ]
+    )
+    result = json.loads((folder / "ppo_seed0" / "result.json").read_text())
+    assert result["config_entry"] == "HalfCheetah-v4" and result["hyperparams"]["learning_rate"] == 2.0633e-05
+    assert "ppo trains with its config's `HalfCheetah-v4` entry, unchanged" in write_report(folder)
+
+
 def test_runs_evaluate_on_episodes_of_their_own():
     # VecEnv.seed(s) seeds env i with s + i: the 10 evaluation envs of every run and stream get seeds no other
     # run's envs get (with seed + 10_000, runs 0 and 1 would share 9 of 10 envs' episodes).

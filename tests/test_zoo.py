@@ -20,7 +20,7 @@ from sb3_hmfp import HMFP
 from sb3_hmfp.enjoy import main as enjoy_main
 from sb3_hmfp.record_video import main as record_main
 from sb3_hmfp.train import main as train_main
-from sb3_hmfp.zoo.cli import hide_password
+from sb3_hmfp.zoo.cli import config_entry_name, hide_password
 
 TINY_TRAIN = [
     "--algo",
@@ -514,3 +514,12 @@ def test_ctrl_c_that_rl_zoo_swallows_still_ends_train_with_a_failure_status(tmp_
     finally:
         signal.signal(signal.SIGINT, previous)
     assert str(stopped.value).startswith("interrupted: rl-zoo kept what was done")  # a message: exit status 1, not 0
+
+
+def test_config_entry_name_takes_the_envs_own_then_the_newest_earlier_versions_then_the_default():
+    entries = {"HalfCheetah-v3": {}, "HalfCheetah-v4": {}, "Hopper-v5": {}}
+    assert config_entry_name(entries, "Hopper-v5") == "Hopper-v5"
+    assert config_entry_name(entries, "HalfCheetah-v5", earlier_version=True) == "HalfCheetah-v4"
+    assert config_entry_name(entries, "HalfCheetah-v5") is None  # rl-zoo's train looks up the env's own name
+    assert config_entry_name(entries, "Hopper-v4", earlier_version=True) is None  # never a later version's
+    assert config_entry_name({**entries, "default": {}}, "Ant-v5", earlier_version=True) == "default"
