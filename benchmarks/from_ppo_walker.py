@@ -2,7 +2,7 @@
 From a PPO walker that does not yet walk well, how many more env steps does ``HMFP.from_ppo`` need to reach 300
 on BipedalWalker-v3, against PPO going on alone?
 
-    python benchmarks/from_ppo_walker.py --seeds 0 1 --work-dir /work/run/from_ppo
+    python benchmarks/from_ppo_walker.py --seeds 0 1 --work-dir ../from_ppo_models
 
 For each seed: PPO with rl-zoo's shipped BipedalWalker-v3 config (32 envs, VecNormalize) trains
 ``--pretrain-steps``; from that checkpoint, (a) PPO goes on with the same config and (b) ``HMFP.from_ppo`` goes on

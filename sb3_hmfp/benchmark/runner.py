@@ -113,7 +113,7 @@ def write_curves(run_dir: pathlib.Path, state: dict) -> None:
     """
     Write a run's evaluation curve and per-episode metrics (``curve.csv``, ``episodes.csv``) from its state.
     Done at every checkpoint, not only at the end, so that an unfinished run (a long one stopped at the end
-    of a session, to be resumed later) can be committed and reported without its git-ignored checkpoint.
+    of its process, to be resumed later) can be committed and reported without its git-ignored checkpoint.
 
     :param run_dir: the run's folder
     :param state: the run's state, as its checkpoint's ``state.json`` holds it
@@ -403,8 +403,8 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
         "hyperparams": run_hyperparams(spec),  # a resumed run keeps what it started with (None: not recorded then)
         "config_entry": config_entry(spec)[0],
     }
-    # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the sessions that
-    # ran it: what a user waits for. Time after the last checkpoint of a killed session is not counted. A run
+    # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the processes that
+    # ran it: what a user waits for. Time after the last checkpoint of a killed process is not counted. A run
     # resumed from a checkpoint made before wall-clock was recorded has none (None), not a partial figure.
     wall_before = state.get("wall_seconds", 0.0 if checkpoint is None else None)
 
