@@ -9,4 +9,4 @@ doc:
 	sphinx-build -W --keep-going -b html docs docs/_build/html
 
 lint:
-	ruff check sb3_hmfp tests examples
+	ruff check sb3_hmfp tests examples benchmarks

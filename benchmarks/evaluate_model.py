@@ -42,7 +42,10 @@ def main(argv: list[str] | None = None) -> dict:
         "std_return": float(np.std(returns)),
         "returns": returns,
     }
-    print(f"{args.env}, {result['model']}: {result['mean_return']:.1f} ± {result['std_return']:.1f} over {args.episodes} episodes")
+    print(
+        f"{args.env}, {result['model']}: {result['mean_return']:.1f} ± {result['std_return']:.1f}"
+        f" over {args.episodes} episodes"
+    )
     if args.output is not None:
         args.output.parent.mkdir(parents=True, exist_ok=True)
         args.output.write_text(json.dumps(result, indent=1))

@@ -116,12 +116,15 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
         save_durably(model.save, checkpoint)  # last: the phase is done when pretrain.json is written, after it
         eval_env = frozen_statistics(stats, make_envs(ENV_ID, 1, 20_000 + seed, None, training=False))
         mean, std = evaluate_policy(model, eval_env, n_eval_episodes=100, deterministic=True)
-        write_json_atomically(out / "pretrain.json", {
-            "seed": seed,
-            "timesteps": model.num_timesteps,
-            "minutes": round((time.monotonic() - started) / 60, 2),
-            "return_100_episodes": [round(float(mean), 1), round(float(std), 1)],
-        })
+        write_json_atomically(
+            out / "pretrain.json",
+            {
+                "seed": seed,
+                "timesteps": model.num_timesteps,
+                "minutes": round((time.monotonic() - started) / 60, 2),
+                "return_100_episodes": [round(float(mean), 1), round(float(std), 1)],
+            },
+        )
         print(f"seed {seed}: PPO pretrained {model.num_timesteps} steps, {mean:.1f} ± {std:.1f}", flush=True)
 
     results = []
@@ -139,8 +142,9 @@ def run_seed(seed: int, args: argparse.Namespace) -> list[dict]:
             hmfp_entry = load_entry(ENV_ID)
             kwargs = to_hmfp_kwargs(hmfp_entry)
             # PPO's network (and so its ``log_std``); the entry's Q-critic beside it.
-            kwargs["policy_kwargs"] = {"net_arch": {"pi": [64, 64], "vf": [64, 64],
-                                                    "qf": kwargs["policy_kwargs"]["net_arch"]["qf"]}}
+            kwargs["policy_kwargs"] = {
+                "net_arch": {"pi": [64, 64], "vf": [64, 64], "qf": kwargs["policy_kwargs"]["net_arch"]["qf"]}
+            }
             env = training_env(hmfp_entry["n_envs"], seed + 1, stats)
             if arm == "hmfp-no-warmup":
                 kwargs["critic_warmup_updates"] = 0  # the DPG step from the first off-policy update on
@@ -177,12 +181,16 @@ def write_report(args: argparse.Namespace) -> None:
         "|---|---|---|---|---|---|",
     ]
     for pretrain, result in rows:
-        reached = f"{result['steps_to_threshold']:,}" if result["steps_to_threshold"] is not None else (
-            f"not within {result['steps_trained']:,}")
+        reached = (
+            f"{result['steps_to_threshold']:,}"
+            if result["steps_to_threshold"] is not None
+            else (f"not within {result['steps_trained']:,}")
+        )
         mean, std = result["final_100_episodes"]
         pmean, pstd = pretrain["return_100_episodes"]
-        lines.append(f"| {result['seed']} | {pmean} ± {pstd} | {result['arm']} | {reached} | {result['minutes']} | "
-                     f"{mean} ± {std} |")
+        lines.append(
+            f"| {result['seed']} | {pmean} ± {pstd} | {result['arm']} | {reached} | {result['minutes']} | {mean} ± {std} |"
+        )
     (args.output / "report.md").write_text("\n".join(lines) + "\n")
 
 

@@ -24,8 +24,12 @@ from sb3_hmfp.config import load_entry, to_hmfp_kwargs
 def run(mu_bound: str, seed: int, n_timesteps: int, eval_every: int) -> dict:
     th.set_num_threads(1)
     entry = load_entry("Pendulum-v1")
-    model = HMFP("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=entry["n_envs"], seed=seed), seed=seed,
-                 **dict(to_hmfp_kwargs(entry), mu_bound=mu_bound))
+    model = HMFP(
+        "MlpPolicy",
+        make_vec_env("Pendulum-v1", n_envs=entry["n_envs"], seed=seed),
+        seed=seed,
+        **dict(to_hmfp_kwargs(entry), mu_bound=mu_bound),
+    )
     eval_env = make_vec_env("Pendulum-v1", n_envs=1, seed=1000 + seed)
     curve, start = [], time.monotonic()
     while model.num_timesteps < n_timesteps:
@@ -52,7 +56,8 @@ def main() -> None:
     print("| --- | --- | --- |")
     for variant in args.variants:
         curves = np.array([[r for _, r in run_["curve"]] for run_ in runs if run_["mu_bound"] == variant])
-        print(f"| {variant} | {', '.join(f'{x:.0f}' for x in curves.mean(0))} | {curves[:, -1].mean():.0f} ± {curves[:, -1].std():.0f} |")
+        means = ", ".join(f"{x:.0f}" for x in curves.mean(0))
+        print(f"| {variant} | {means} | {curves[:, -1].mean():.0f} ± {curves[:, -1].std():.0f} |")
     pathlib.Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     pathlib.Path(args.output).write_text(json.dumps({"args": vars(args), "runs": runs}, indent=1))
 

@@ -2,7 +2,7 @@
 The paper's table rows beside the replicated and the tuned runs' figures, from benchmark folders.
 
     python benchmarks/replication_table.py --paper-table 1 --replicated benchmarks/results/paper-BipedalWalker-v3 \
-        --tuned benchmarks/results/BipedalWalker-v3-epochs10
+        --tuned benchmarks/results/archive/BipedalWalker-v3-epochs10
 
 Every figure is per run (seed 0 / seed 1 / ...), from the runs' training episodes as the report's per-run
 table gives them (``sb3_hmfp.benchmark.report.run_rows``); nothing is averaged away.
@@ -15,10 +15,22 @@ from sb3_hmfp.benchmark.report import run_rows
 
 #: The paper's tables 1 (BipedalWalker-v3) and 2 (BipedalWalkerHardcore-v3), as printed.
 PAPER = {
-    1: {"max_episode_reward": "+248.0", "max_avg100_reward": "−87.0", "critic_loss": "0.00061",
-        "mean_velocity_last100": "2.84 m/s (average)", "max_velocity": "—", "train_minutes": "59 hours"},
-    2: {"max_episode_reward": "+244.0", "max_avg100_reward": "+98.3", "critic_loss": "0.0124",
-        "mean_velocity_last100": "—", "max_velocity": "3.64 m/s (maximum)", "train_minutes": "52 hours"},
+    1: {
+        "max_episode_reward": "+248.0",
+        "max_avg100_reward": "−87.0",
+        "critic_loss": "0.00061",
+        "mean_velocity_last100": "2.84 m/s (average)",
+        "max_velocity": "—",
+        "train_minutes": "59 hours",
+    },
+    2: {
+        "max_episode_reward": "+244.0",
+        "max_avg100_reward": "+98.3",
+        "critic_loss": "0.0124",
+        "mean_velocity_last100": "—",
+        "max_velocity": "3.64 m/s (maximum)",
+        "train_minutes": "52 hours",
+    },
 }
 ROWS = [
     ("max episode reward", "max_episode_reward", "{:+.1f}"),

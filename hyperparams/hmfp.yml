@@ -51,7 +51,7 @@ Pendulum-v1:
   n_off_policy_updates: 256
   off_policy_batch_size: 128
 
-# Hand-set, not swept: benchmarks/configs/walker_reuse.yml's walker values with a 1M buffer, rl-zoo's PPO Hardcore entropy
+# Hand-set, not swept: walker values (384 updates of 256, 5 PPO epochs, tau 0.005) with a 1M buffer, rl-zoo's PPO Hardcore entropy
 # (0.001) and its 10M budget; unfinished: benchmarks/results/BipedalWalkerHardcore-v3 (seed 0's best model -26.1 at 2.0M).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7

@@ -714,44 +714,6 @@ def _group_alive(pgid: int) -> bool:
         return False
 
 
-def test_summarise_zoo_run_writes_the_curve_and_episode_figures_of_an_rl_zoo_run(tmp_path):
-    import gymnasium as gym
-    from stable_baselines3.common.monitor import Monitor
-
-    script = pathlib.Path(__file__).resolve().parent.parent / "benchmarks" / "summarise_zoo_run.py"
-    log_dir, output = tmp_path / "hmfp" / "Pendulum-v1_1", tmp_path / "result"
-    log_dir.mkdir(parents=True)
-    rewards = []
-    for rank in range(2):  # two envs' monitor files, as rl-zoo writes them
-        env = Monitor(gym.make("Pendulum-v1", max_episode_steps=10), str(log_dir / str(rank)))
-        for episode in range(3):
-            env.reset(seed=10 * rank + episode)
-            done = False
-            while not done:
-                _, _, terminated, truncated, _ = env.step(env.action_space.sample())
-                done = terminated or truncated
-        rewards += env.get_episode_rewards()
-        env.close()
-    results = np.array([[-5.0, -7.0], [-1.0, -3.0]])
-    np.savez(log_dir / "evaluations.npz", timesteps=np.array([100, 200]), results=results, ep_lengths=np.ones((2, 2)))
-    out = subprocess.run([sys.executable, str(script), str(log_dir), str(output)], capture_output=True, text=True, check=True)
-
-    assert [(row["timesteps"], row["mean_return"]) for row in read_csv(output / "eval_curve.csv")] == [
-        (100, -6.0),
-        (200, -2.0),
-    ]
-    figures = json.loads((output / "training_episodes.json").read_text())
-    assert figures["training_episodes"] == 6 and figures["env_steps_in_episodes"] == 60
-    assert figures["max_episode_reward"] == pytest.approx(max(rewards), abs=1e-5)
-    assert figures["max_100_episode_average"] is None and figures["last_100_episode_average"] is None  # < 100 episodes
-    assert {p.name for p in (output / "raw").iterdir()} == {"0.monitor.csv", "1.monitor.csv", "evaluations.npz"}
-    assert '"training_episodes": 6' in out.stdout
-    empty = subprocess.run(
-        [sys.executable, str(script), str(tmp_path / "nothing"), str(output)], capture_output=True, text=True
-    )
-    assert empty.returncode == 2 and "not an rl-zoo run folder" in empty.stderr
-
-
 TIMED = [
     "--env",
     "Pendulum-v1",

@@ -617,9 +617,9 @@ def write_report(folder: str | pathlib.Path) -> str:
             f"({meta['protocol']['eval_episodes']} episodes), final evaluation over {meta['protocol']['final_eval_episodes']} "
             "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
             "Training minutes exclude evaluation and checkpoint time; wall-clock minutes are the whole run (set-up, "
-            "training, evaluations, checkpoints, final evaluations; summed over the pieces of a resumed run). Both are measured on "
-            "a shared machine (up to n-jobs runs at once, plus any other benchmark started beside them), so compare "
-            "speeds within one table. "
+            "training, evaluations, checkpoints, final evaluations; summed over the pieces of a resumed run). Both are "
+            "measured on a shared machine (up to n-jobs runs at once, plus any other benchmark started beside them), "
+            "so compare speeds within one table. "
             "Best eval: IQM over seeds of each run's best periodic evaluation. Best model: the model of that "
             "evaluation (kept as rl-zoo's EvalCallback keeps best_model.zip), re-evaluated on as many fresh episodes "
             "as the final evaluation.",
