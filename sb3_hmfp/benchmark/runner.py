@@ -382,9 +382,6 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
     :return: the run's result (also in ``result.json``)
     """
     import torch as th
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
-    from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.vec_env import sync_envs_normalization
 
     started = time.monotonic()  # after the process's start and imports (a few seconds, not counted)
     th.set_num_threads(1)
@@ -393,63 +390,94 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
     result = read_result(run_dir)
     if result is not None and is_finished(result, spec):
         return result
+    benchmark_run = BenchmarkRun(spec, run_dir, parent_pid, started)
+    try:
+        benchmark_run.train()
+        return benchmark_run.finish()
+    finally:
+        benchmark_run.close()
 
-    restore_folders(run_dir)
-    checkpoint = trusted_checkpoint(run_dir)
-    state = (read_state(run_dir, checkpoint) if checkpoint else None) or {
-        "train_seconds": 0.0,
-        "curve": [],
-        "episodes": [],
-        "hyperparams": run_hyperparams(spec),  # a resumed run keeps what it started with (None: not recorded then)
-        "config_entry": config_entry(spec)[0],
-    }
-    # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the processes that
-    # ran it: what a user waits for. Time after the last checkpoint of a killed process is not counted. A run
-    # resumed from a checkpoint made before wall-clock was recorded has none (None), not a partial figure.
-    wall_before = state.get("wall_seconds", 0.0 if checkpoint is None else None)
 
-    def wall_seconds() -> float | None:
-        return None if wall_before is None else round(wall_before + time.monotonic() - started, 2)
+class BenchmarkRun:
+    """
+    One run under the protocol, set up from its checkpoint when it has one: the model and envs from rl-zoo's
+    ``ExperimentManager``, the state its checkpoints hold (training seconds, evaluation curve, training episodes,
+    best evaluation, config entry), and what it does: evaluate, checkpoint, report progress, finish.
 
-    if checkpoint is not None:
-        sync_best(run_dir, state, state["timesteps"])
-    experiment = _experiment(spec, run_dir, checkpoint)
-    model, _ = experiment.setup_experiment()
-    # One set of evaluation envs for the periodic and the final evaluations, whose episodes follow on from each other.
-    eval_env = experiment.create_envs(min(spec.eval_envs, max(spec.eval_episodes, spec.final_eval_episodes)), eval_env=True)
-    eval_env.seed(evaluation_seed(spec.seed, 10_000))
-    metrics = EpisodeMetricsCallback(velocity=VELOCITY.get(spec.env_id))
-    metrics.episodes = state["episodes"]
+    :param spec: the run
+    :param run_dir: its folder
+    :param parent_pid: the benchmark process to outlive no longer than (None: nothing is watched)
+    :param started: ``time.monotonic()`` when the run's process started its work (wall-clock counts from it)
+    """
 
-    def episodes_left() -> bool:
-        return spec.max_episodes is None or len(state["episodes"]) < spec.max_episodes
+    def __init__(self, spec: RunSpec, run_dir: pathlib.Path, parent_pid: int | None, started: float) -> None:
+        self.spec, self.run_dir, self.parent_pid, self.started = spec, run_dir, parent_pid, started
+        restore_folders(run_dir)
+        self.checkpoint = trusted_checkpoint(run_dir)
+        self.state = (read_state(run_dir, self.checkpoint) if self.checkpoint else None) or {
+            "train_seconds": 0.0,
+            "curve": [],
+            "episodes": [],
+            "hyperparams": run_hyperparams(spec),  # a resumed run keeps what it started with (None: not recorded then)
+            "config_entry": config_entry(spec)[0],
+        }
+        # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the processes that
+        # ran it: what a user waits for. Time after the last checkpoint of a killed process is not counted. A run
+        # resumed from a checkpoint made before wall-clock was recorded has none (None), not a partial figure.
+        self.wall_before = self.state.get("wall_seconds", 0.0 if self.checkpoint is None else None)
+        if self.checkpoint is not None:
+            sync_best(run_dir, self.state, self.state["timesteps"])
+        self.experiment = _experiment(spec, run_dir, self.checkpoint)
+        self.model, _ = self.experiment.setup_experiment()
+        # One set of evaluation envs for the periodic and the final evaluations, whose episodes follow on from each
+        # other.
+        n_eval_envs = min(spec.eval_envs, max(spec.eval_episodes, spec.final_eval_episodes))
+        self.eval_env = self.experiment.create_envs(n_eval_envs, eval_env=True)
+        self.eval_env.seed(evaluation_seed(spec.seed, 10_000))
+        self.metrics = EpisodeMetricsCallback(velocity=VELOCITY.get(spec.env_id))
+        self.metrics.episodes = self.state["episodes"]
+        self.clock = {"start": time.monotonic(), "steps_at_start": int(self.model.num_timesteps)}
 
-    def evaluate(n_episodes: int, agent=None, env=None) -> tuple[float, float, list[float]]:
+    def wall_seconds(self) -> float | None:
+        return None if self.wall_before is None else round(self.wall_before + time.monotonic() - self.started, 2)
+
+    def episodes_left(self) -> bool:
+        return self.spec.max_episodes is None or len(self.state["episodes"]) < self.spec.max_episodes
+
+    def evaluate(self, n_episodes: int, agent=None, env=None) -> tuple[float, float, list[float]]:
+        """Mean, std and returns of ``n_episodes`` deterministic episodes (of the model on its evaluation envs)."""
+        from stable_baselines3.common import evaluation
+        from stable_baselines3.common.vec_env import sync_envs_normalization
+
         if agent is None:
-            agent, env = model, eval_env
-            sync_envs_normalization(model.get_env(), eval_env)
-        returns, _ = evaluate_policy(agent, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True)
+            agent, env = self.model, self.eval_env
+            sync_envs_normalization(self.model.get_env(), self.eval_env)
+        returns, _ = evaluation.evaluate_policy(
+            agent, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True
+        )
         return float(np.mean(returns)), float(np.std(returns)), [float(r) for r in returns]
 
-    def evaluate_best(n_episodes: int) -> tuple[float, float, list[float]] | None:
+    def evaluate_best(self, n_episodes: int) -> tuple[float, float, list[float]] | None:
         """The best-evaluated model, loaded from its folder with its own normalisation, on fresh episodes."""
         from sb3_hmfp.pretrained import frozen_statistics
 
-        folder = run_dir / "best"
-        if state.get("best") is None or read_best(run_dir) != state["best"]:
+        folder = self.run_dir / "best"
+        if self.state.get("best") is None or read_best(self.run_dir) != self.state["best"]:
             return None
-        agent = type(model).load(folder / "model.zip", device="cpu")
-        env = experiment.create_envs(min(spec.eval_envs, n_episodes), eval_env=True, no_log=True)
-        statistics = folder / spec.env_id / "vecnormalize.pkl"
+        agent = type(self.model).load(folder / "model.zip", device="cpu")
+        env = self.experiment.create_envs(min(self.spec.eval_envs, n_episodes), eval_env=True, no_log=True)
+        statistics = folder / self.spec.env_id / "vecnormalize.pkl"
         if statistics.exists():
             env = frozen_statistics(statistics, env)
-        env.seed(evaluation_seed(spec.seed, 20_000))
+        env.seed(evaluation_seed(self.spec.seed, 20_000))
         try:
-            return evaluate(n_episodes, agent, env)
+            return self.evaluate(n_episodes, agent, env)
         finally:
             env.close()
 
-    def save_checkpoint() -> None:
+    def save_checkpoint(self) -> None:
+        """Save model, replay buffer, statistics and state into a new folder, then swap it in (a kill keeps one)."""
+        model, run_dir = self.model, self.run_dir
         tmp = run_dir / "checkpoint.tmp"
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir()
@@ -458,50 +486,131 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
             model.save_replay_buffer(tmp / "replay_buffer.pkl")
         vec_normalize = model.get_vec_normalize_env()
         if vec_normalize is not None:
-            (tmp / spec.env_id).mkdir()
-            vec_normalize.save(str(tmp / spec.env_id / "vecnormalize.pkl"))
-        state["wall_seconds"] = wall_seconds()
+            (tmp / self.spec.env_id).mkdir()
+            vec_normalize.save(str(tmp / self.spec.env_id / "vecnormalize.pkl"))
+        self.state["wall_seconds"] = self.wall_seconds()
         files = sorted(str(path.relative_to(tmp)) for path in tmp.rglob("*") if path.is_file())
-        write_json_atomically(tmp / "state.json", dict(state, timesteps=int(model.num_timesteps), files=files))
+        write_json_atomically(tmp / "state.json", dict(self.state, timesteps=int(model.num_timesteps), files=files))
         replace_folder(tmp, run_dir / "checkpoint")
-        write_curves(run_dir, state)
-        sync_best(run_dir, state, int(model.num_timesteps))
+        write_curves(run_dir, self.state)
+        sync_best(run_dir, self.state, int(model.num_timesteps))
 
-    clock = {"start": time.monotonic(), "steps_at_start": int(model.num_timesteps)}
-    # Given by the benchmark process rather than read here: a benchmark killed while this process started would
-    # otherwise leave an orphan whose parent is already init, which nothing stops (and a restarted benchmark
-    # would run the same run beside it, in the same folder).
-    parent = parent_pid
-
-    def progress(status: str) -> None:
-        last = state["curve"][-1] if state["curve"] else None
-        trained = model.num_timesteps - clock["steps_at_start"]
-        seconds = time.monotonic() - clock["start"]
-        write_json_atomically(
-            run_dir / "progress.json",
+    def evaluate_and_checkpoint(self) -> None:
+        """A periodic evaluation, recorded in the curve (and as the best so far) by the checkpoint saved after it."""
+        mean, std, _ = self.evaluate(self.spec.eval_episodes)
+        best = self.state.get("best")
+        timesteps = int(self.model.num_timesteps)
+        if best is None or mean > best["mean_return"]:
+            # Recorded in the checkpoint saved below, and copied from it into best/ (sync_best).
+            self.state["best"] = {"timesteps": timesteps, "mean_return": mean}
+        self.state["curve"].append(
             {
-                "run": spec.name,
+                "timesteps": timesteps,
+                "train_seconds": round(self.state["train_seconds"], 2),
+                "wall_seconds": self.wall_seconds(),
+                "mean_return": mean,
+                "std_return": std,
+            }
+        )
+        self.save_checkpoint()
+        self.progress("running")
+
+    def progress(self, status: str) -> None:
+        """Write ``progress.json``, which the benchmark's progress display reads."""
+        last = self.state["curve"][-1] if self.state["curve"] else None
+        trained = self.model.num_timesteps - self.clock["steps_at_start"]
+        seconds = time.monotonic() - self.clock["start"]
+        write_json_atomically(
+            self.run_dir / "progress.json",
+            {
+                "run": self.spec.name,
                 "status": status,
-                "timesteps": int(model.num_timesteps),
-                "n_timesteps": spec.n_timesteps,
-                "episodes": len(state["episodes"]),
-                "max_episodes": spec.max_episodes,
-                "train_seconds": round(state["train_seconds"], 2),
-                "time_budget": spec.time_budget,
+                "timesteps": int(self.model.num_timesteps),
+                "n_timesteps": self.spec.n_timesteps,
+                "episodes": len(self.state["episodes"]),
+                "max_episodes": self.spec.max_episodes,
+                "train_seconds": round(self.state["train_seconds"], 2),
+                "time_budget": self.spec.time_budget,
                 "last_eval": None if last is None else last["mean_return"],
                 "steps_per_second": trained / seconds if seconds > 0 and trained > 0 else None,
             },
         )
 
-    class ProtocolCallback(BaseCallback):
-        """
-        Evaluate and checkpoint every ``eval_freq`` env steps and every ``eval_minutes`` of training; stop when
-        the time budget is used up, after a last evaluation. Training time excludes evaluations and checkpoints.
-        """
+    def train(self) -> None:
+        """Train what is left of the run's budgets, evaluating and checkpointing on the protocol's schedule."""
+        from stable_baselines3.common.callbacks import CallbackList
 
+        self.progress("running")
+        remaining = self.spec.n_timesteps - self.model.num_timesteps
+        if remaining > 0 and self.episodes_left() and not out_of_time(self.state["train_seconds"], self.spec):
+            self.model.learn(
+                remaining,
+                callback=CallbackList([self.metrics, protocol_callback(self), *self.experiment.callbacks]),
+                reset_num_timesteps=self.checkpoint is None,
+                log_interval=1000,
+            )
+        self.save_checkpoint()
+
+    def finish(self) -> dict:
+        """The final evaluations of the last and the best model, written with the run's figures to ``result.json``."""
+        spec, state, model = self.spec, self.state, self.model
+        mean, std, returns = self.evaluate(spec.final_eval_episodes)
+        best_final = self.evaluate_best(spec.final_eval_episodes)
+        reached = [point for point in state["curve"] if spec.threshold is not None and point["mean_return"] >= spec.threshold]
+        timesteps = int(model.num_timesteps)
+        result = {
+            "spec": dataclasses.asdict(spec),
+            "timesteps": timesteps,
+            "train_seconds": round(state["train_seconds"], 2),
+            "steps_per_second": timesteps / state["train_seconds"] if state["train_seconds"] > 0 else None,
+            "stopped_by": stop_reason(timesteps, len(state["episodes"]), state["train_seconds"], spec),
+            "final_mean_return": mean,
+            "final_std_return": std,
+            "final_returns": returns,
+            "episodes": len(state["episodes"]),
+            # The model of the best periodic evaluation (selected on eval_episodes), re-evaluated on fresh episodes.
+            "best_eval_timesteps": state["best"]["timesteps"] if state.get("best") else None,
+            "best_eval_return": state["best"]["mean_return"] if state.get("best") else None,
+            "best_mean_return": best_final[0] if best_final else None,
+            "best_std_return": best_final[1] if best_final else None,
+            "best_returns": best_final[2] if best_final else None,
+            "threshold": spec.threshold,
+            "threshold_timesteps": reached[0]["timesteps"] if reached else None,
+            "threshold_seconds": reached[0]["train_seconds"] if reached else None,
+            "threshold_wall_seconds": reached[0].get("wall_seconds") if reached else None,
+            "peak_memory_mb": round(peak_memory_mb(), 1),
+            # Algorithms without a Q-critic (PPO, A2C...) report their value loss in the critic-loss panel.
+            "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
+            # The config entry it trained with (``run_hyperparams``; None for a run started before it was recorded).
+            "hyperparams": state.get("hyperparams"),
+            # The name of that entry: the env's own, or an earlier version's (rl-zoo's HalfCheetah-v4 for HalfCheetah-v5).
+            "config_entry": state.get("config_entry"),
+        }
+        result["wall_seconds"] = self.wall_seconds()
+        # curve.csv and episodes.csv: written by the last save_checkpoint()
+        write_json_atomically(self.run_dir / "result.json", result)
+        self.progress("finished")
+        return result
+
+    def close(self) -> None:
+        self.model.get_env().close()
+        self.eval_env.close()
+
+
+def protocol_callback(run: BenchmarkRun):
+    """
+    The callback that evaluates and checkpoints ``run`` every ``eval_freq`` env steps and every ``eval_minutes`` of
+    training, and stops it when the time budget is used up (after a last evaluation) or its episodes are. Training
+    time excludes evaluations and checkpoints.
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    spec, state = run.spec, run.state
+
+    class ProtocolCallback(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.next_eval = (model.num_timesteps // spec.eval_freq + 1) * spec.eval_freq
+            self.next_eval = (run.model.num_timesteps // spec.eval_freq + 1) * spec.eval_freq
             self.eval_seconds = None if not spec.eval_minutes else spec.eval_minutes * 60
             self.next_eval_seconds = (
                 float("inf")
@@ -511,88 +620,25 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
             self.segment_start = time.monotonic()
 
         def _on_step(self) -> bool:
-            if parent is not None and os.getppid() != parent:
+            if run.parent_pid is not None and os.getppid() != run.parent_pid:
                 # The benchmark process that started this run was killed: stop now, as it would have had us
-                # stop, rather than go on as an orphan (a restarted benchmark would run this run twice).
+                # stop, rather than go on as an orphan (a restarted benchmark would run this run twice). Given by
+                # the benchmark process rather than read here: a benchmark killed while this process started
+                # would otherwise leave an orphan whose parent is already init, which nothing stops.
                 os._exit(1)
             trained = state["train_seconds"] + time.monotonic() - self.segment_start
             no_time_left = out_of_time(trained, spec)
             if self.num_timesteps >= self.next_eval or trained >= self.next_eval_seconds or no_time_left:
                 state["train_seconds"] = trained
-                self._evaluate_and_checkpoint()
+                run.evaluate_and_checkpoint()
                 while self.next_eval <= self.num_timesteps:
                     self.next_eval += spec.eval_freq
                 while self.next_eval_seconds <= trained:
                     self.next_eval_seconds += self.eval_seconds
                 self.segment_start = time.monotonic()
-            return episodes_left() and not no_time_left
-
-        def _evaluate_and_checkpoint(self) -> None:
-            mean, std, _ = evaluate(spec.eval_episodes)
-            best = state.get("best")
-            if best is None or mean > best["mean_return"]:
-                # Recorded in the checkpoint saved below, and copied from it into best/ (sync_best).
-                state["best"] = {"timesteps": int(self.num_timesteps), "mean_return": mean}
-            state["curve"].append(
-                {
-                    "timesteps": int(self.num_timesteps),
-                    "train_seconds": round(state["train_seconds"], 2),
-                    "wall_seconds": wall_seconds(),
-                    "mean_return": mean,
-                    "std_return": std,
-                }
-            )
-            save_checkpoint()
-            progress("running")
+            return run.episodes_left() and not no_time_left
 
         def _on_training_end(self) -> None:
             state["train_seconds"] += time.monotonic() - self.segment_start
 
-    progress("running")
-    protocol = ProtocolCallback()
-    remaining = spec.n_timesteps - model.num_timesteps
-    if remaining > 0 and episodes_left() and not out_of_time(state["train_seconds"], spec):
-        model.learn(
-            remaining,
-            callback=CallbackList([metrics, protocol, *experiment.callbacks]),
-            reset_num_timesteps=checkpoint is None,
-            log_interval=1000,
-        )
-    save_checkpoint()
-    mean, std, returns = evaluate(spec.final_eval_episodes)
-    best_final = evaluate_best(spec.final_eval_episodes)
-    reached = [point for point in state["curve"] if spec.threshold is not None and point["mean_return"] >= spec.threshold]
-    result = {
-        "spec": dataclasses.asdict(spec),
-        "timesteps": int(model.num_timesteps),
-        "train_seconds": round(state["train_seconds"], 2),
-        "steps_per_second": model.num_timesteps / state["train_seconds"] if state["train_seconds"] > 0 else None,
-        "stopped_by": stop_reason(int(model.num_timesteps), len(state["episodes"]), state["train_seconds"], spec),
-        "final_mean_return": mean,
-        "final_std_return": std,
-        "final_returns": returns,
-        "episodes": len(state["episodes"]),
-        # The model of the best periodic evaluation (selected on eval_episodes), re-evaluated on fresh episodes.
-        "best_eval_timesteps": state["best"]["timesteps"] if state.get("best") else None,
-        "best_eval_return": state["best"]["mean_return"] if state.get("best") else None,
-        "best_mean_return": best_final[0] if best_final else None,
-        "best_std_return": best_final[1] if best_final else None,
-        "best_returns": best_final[2] if best_final else None,
-        "threshold": spec.threshold,
-        "threshold_timesteps": reached[0]["timesteps"] if reached else None,
-        "threshold_seconds": reached[0]["train_seconds"] if reached else None,
-        "threshold_wall_seconds": reached[0].get("wall_seconds") if reached else None,
-        "peak_memory_mb": round(peak_memory_mb(), 1),
-        # Algorithms without a Q-critic (PPO, A2C...) report their value loss in the critic-loss panel.
-        "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
-        # The config entry it trained with (``run_hyperparams``; None for a run started before it was recorded).
-        "hyperparams": state.get("hyperparams"),
-        # The name of that entry: the env's own, or an earlier version's (rl-zoo's HalfCheetah-v4 for HalfCheetah-v5).
-        "config_entry": state.get("config_entry"),
-    }
-    result["wall_seconds"] = wall_seconds()
-    write_json_atomically(run_dir / "result.json", result)  # curve.csv and episodes.csv: written by the last save_checkpoint()
-    progress("finished")
-    model.get_env().close()
-    eval_env.close()
-    return result
+    return ProtocolCallback()
