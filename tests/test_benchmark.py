@@ -259,26 +259,8 @@ def test_a_peer_without_an_entry_for_the_env_trains_with_its_earlier_versions_en
     assert run_hyperparams(spec) == json.loads(json.dumps(read_yml(config_path("ppo", None))["HalfCheetah-v4"]))
     pytest.importorskip("mujoco")
     folder = tmp_path / "cheetah"
-    benchmark_main(
-        [
-            "--env",
-            "HalfCheetah-v5",
-            "--algos",
-            "ppo",
-            "--seeds",
-            "0",
-            "--n-timesteps",
-            "256",
-            "--eval-freq",
-            "128",
-            "--eval-episodes",
-            "1",
-            "--final-eval-episodes",
-            "1",
-            "--output",
-            str(folder),
-        ]
-    )
+    options = "--env HalfCheetah-v5 --algos ppo --seeds 0 --n-timesteps 256 --eval-freq 128 --eval-episodes 1"
+    benchmark_main([*options.split(), "--final-eval-episodes", "1", "--output", str(folder)])
     result = json.loads((folder / "ppo_seed0" / "result.json").read_text())
     assert result["config_entry"] == "HalfCheetah-v4" and result["hyperparams"]["learning_rate"] == 2.0633e-05
     assert "ppo trains with its config's `HalfCheetah-v4` entry, unchanged" in write_report(folder)

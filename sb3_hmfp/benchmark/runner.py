@@ -205,6 +205,11 @@ def run_hyperparams(spec: RunSpec) -> dict | None:
     yml file or entry). Recorded with the run's checkpoints and result, so that a later change is seen.
     """
     name, entries = config_entry(spec)
+    return recorded_entry(name, entries)
+
+
+def recorded_entry(name: str | None, entries: dict) -> dict | None:
+    """Entry ``name`` of a yml file's ``entries`` as a run records it (JSON types, sorted keys; None: no entry)."""
     return None if name is None else json.loads(json.dumps(entries[name], sort_keys=True, default=str))
 
 
@@ -338,7 +343,7 @@ def read_state(run_dir: pathlib.Path, checkpoint: pathlib.Path | None = None) ->
     return None if checkpoint is None else json.loads((checkpoint / "state.json").read_text())
 
 
-def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path | None):
+def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path | None, entry_name: str | None, entries: dict):
     from rl_zoo3.exp_manager import ExperimentManager
 
     from sb3_hmfp.config import DEFAULT_HYPERPARAMS
@@ -346,12 +351,11 @@ def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path |
 
     register()
     config = (spec.config or str(DEFAULT_HYPERPARAMS)) if spec.algo == "hmfp" else None
-    name, entries = config_entry(spec)
-    if name not in (None, spec.env_id, "default"):
+    if entry_name not in (None, spec.env_id, "default"):
         # An earlier version's entry (rl-zoo's HalfCheetah-v4 for HalfCheetah-v5), unchanged, under this env's name,
         # which is the one ExperimentManager looks up (JSON, which is YAML).
         config = str(run_dir / "config.yml")
-        write_json_atomically(run_dir / "config.yml", {spec.env_id: entries[name]})
+        write_json_atomically(run_dir / "config.yml", {spec.env_id: entries[entry_name]})
     args = argparse.Namespace(**dataclasses.asdict(spec))
     return ExperimentManager(
         args,
@@ -414,12 +418,14 @@ class BenchmarkRun:
         self.spec, self.run_dir, self.parent_pid, self.started = spec, run_dir, parent_pid, started
         restore_folders(run_dir)
         self.checkpoint = trusted_checkpoint(run_dir)
+        entry_name, entries = config_entry(spec)
         self.state = (read_state(run_dir, self.checkpoint) if self.checkpoint else None) or {
             "train_seconds": 0.0,
             "curve": [],
             "episodes": [],
-            "hyperparams": run_hyperparams(spec),  # a resumed run keeps what it started with (None: not recorded then)
-            "config_entry": config_entry(spec)[0],
+            # A resumed run keeps what it started with (None: not recorded then).
+            "hyperparams": recorded_entry(entry_name, entries),
+            "config_entry": entry_name,
         }
         # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the processes that
         # ran it: what a user waits for. Time after the last checkpoint of a killed process is not counted. A run
@@ -427,7 +433,7 @@ class BenchmarkRun:
         self.wall_before = self.state.get("wall_seconds", 0.0 if self.checkpoint is None else None)
         if self.checkpoint is not None:
             sync_best(run_dir, self.state, self.state["timesteps"])
-        self.experiment = _experiment(spec, run_dir, self.checkpoint)
+        self.experiment = _experiment(spec, run_dir, self.checkpoint, entry_name, entries)
         self.model, _ = self.experiment.setup_experiment()
         # One set of evaluation envs for the periodic and the final evaluations, whose episodes follow on from each
         # other.
