@@ -171,3 +171,6 @@ HalfCheetah-v5: &mujoco
   dpg_kl_coef: 10.0
   dpg_target_kl: 0.02
   averaged_policy_tau: 0.1
+
+# Hopper-v5: the HalfCheetah-v5 entry, unchanged (rl-zoo's TD3 and SAC use one MuJoCo entry for both envs too).
+Hopper-v5: *mujoco
