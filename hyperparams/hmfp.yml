@@ -172,5 +172,8 @@ HalfCheetah-v5: &mujoco
   dpg_target_kl: 0.02
   averaged_policy_tau: 0.1
 
-# Hopper-v5: the HalfCheetah-v5 entry, unchanged (rl-zoo's TD3 and SAC use one MuJoCo entry for both envs too).
+# Hopper, Walker2d and Ant: the HalfCheetah-v5 entry, unchanged (rl-zoo's TD3 and SAC also train the four with one
+# entry).
 Hopper-v5: *mujoco
+Walker2d-v5: *mujoco
+Ant-v5: *mujoco
