@@ -135,10 +135,15 @@ def iqm_curves(scores: np.ndarray, reps: int = 500, seed: int = 0) -> tuple[np.n
     return points["x"], intervals["x"][0], intervals["x"][1]
 
 
-def summarize(folder: pathlib.Path) -> dict:
-    """Per-algorithm figures of the table (IQM and CI of final returns, speed, time-to-threshold...)."""
+def summarize(folder: pathlib.Path, runs: dict[str, list[dict]] | None = None) -> dict:
+    """
+    Per-algorithm figures of the table (IQM and CI of final returns, speed, time-to-threshold...).
+
+    :param folder: the benchmark folder
+    :param runs: its runs (:func:`load_runs`; None: read them)
+    """
     meta = json.loads((folder / "meta.json").read_text())
-    runs = load_runs(folder)
+    runs = load_runs(folder) if runs is None else runs
     reached = [max((p["timesteps"] for p in _curve(e)), default=0) for entries in runs.values() for e in entries]
     matched = min(reached) if reached else 0
     budget = time_budget(folder)
@@ -329,13 +334,16 @@ def equal_compute_section(summary: dict) -> list[str]:
     ]
 
 
-def run_rows(folder: pathlib.Path) -> list[dict]:
+def run_rows(folder: pathlib.Path, runs: dict[str, list[dict]] | None = None) -> list[dict]:
     """
     One row per run: its budget, final and best-model returns, and the paper's per-run figures from its
     training episodes (max episode reward, max 100-episode average, last critic loss, hull velocity).
+
+    :param folder: the benchmark folder
+    :param runs: its runs (:func:`load_runs`; None: read them)
     """
     rows = []
-    for algo, entries in load_runs(folder).items():
+    for algo, entries in (load_runs(folder) if runs is None else runs).items():
         for entry in entries:
             result, episodes = entry["result"] or {}, _episodes(entry)
             row = {"run": entry["name"], "algo": algo, "finished": bool(result)}
@@ -436,7 +444,10 @@ def minute_grid_scores(entries: list[dict], grid: np.ndarray) -> tuple[np.ndarra
     return grid[keep], scores[:, keep]
 
 
-def _iqm_band_by_minute(ax, entries: list[dict], label: str) -> None:
+def _iqm_band_by_minute(ax, entries: list[dict], label: str, color) -> None:
+    """One algorithm's IQM over runs against training minutes with its 95% CI (rliable's sample-efficiency curve)."""
+    from rliable import plot_utils
+
     entries = [e for e in entries if _curve(e)]
     if not entries:
         return
@@ -445,8 +456,20 @@ def _iqm_band_by_minute(ax, entries: list[dict], label: str) -> None:
     if not len(minutes):
         return
     iqm, low, high = iqm_curves(scores)
-    ax.plot(minutes, iqm, label=f"{label} (n={len(entries)})")
-    ax.fill_between(minutes, low, high, alpha=0.2)
+    name = f"{label} (n={len(entries)})"
+    plot_utils.plot_sample_efficiency_curve(
+        minutes,
+        {name: iqm},
+        {name: (low, high)},
+        colors={name: color},
+        ax=ax,
+        marker="",
+        linewidth=1.5,
+        xlabel="",
+        ylabel="",
+        labelsize="medium",
+        ticklabelsize="medium",
+    )
 
 
 def _label_return_axes(ax, xlabel: str) -> None:
@@ -465,8 +488,14 @@ def _save_figure(fig, path: pathlib.Path) -> pathlib.Path:
     return path
 
 
-def figures(folder: pathlib.Path) -> list[pathlib.Path]:
-    """Return-vs-steps and return-vs-wall-clock (mean ± std band per algorithm), and the paper's four panels per algorithm."""
+def figures(folder: pathlib.Path, runs: dict[str, list[dict]] | None = None) -> list[pathlib.Path]:
+    """
+    Return-vs-steps and return-vs-wall-clock (mean ± std band per algorithm), return against training minutes (IQM
+    with its 95% CI, rliable's sample-efficiency curve), and the paper's four panels per algorithm.
+
+    :param folder: the benchmark folder, where the PNG files are written
+    :param runs: its runs (:func:`load_runs`; None: read them)
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -474,7 +503,7 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
 
     meta = json.loads((folder / "meta.json").read_text())
     env_id = meta["protocol"]["env_id"]
-    runs = load_runs(folder)
+    runs = load_runs(folder) if runs is None else runs
     written = []
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for algo, entries in runs.items():
@@ -487,8 +516,8 @@ def figures(folder: pathlib.Path) -> list[pathlib.Path]:
 
     # The equal-compute view: every algorithm on one plot against training minutes, IQM with its 95% CI.
     fig, ax = plt.subplots(figsize=(8, 5))
-    for algo, entries in runs.items():
-        _iqm_band_by_minute(ax, entries, algo)
+    for (algo, entries), color in zip(runs.items(), plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2):
+        _iqm_band_by_minute(ax, entries, algo, color)
     threshold = meta["protocol"].get("threshold")
     if threshold is not None:
         ax.axhline(threshold, color="grey", ls="--", lw=0.8)
@@ -597,10 +626,11 @@ def write_report(folder: str | pathlib.Path) -> str:
     if not (folder / "meta.json").exists():
         raise FileNotFoundError(f"{folder} is not a benchmark folder (no meta.json)")
     meta = json.loads((folder / "meta.json").read_text())
-    summary = summarize(folder)
+    runs = load_runs(folder)
+    summary = summarize(folder, runs)
     table = markdown_table(summary)
-    rows = run_rows(folder)
-    images = figures(folder)
+    rows = run_rows(folder, runs)
+    images = figures(folder, runs)
     commands = [f"- {entry['date']}: `{entry['command']}`" for entry in meta["commands"]]
     text = "\n".join(
         [
@@ -612,7 +642,7 @@ def write_report(folder: str | pathlib.Path) -> str:
             "",
             *machine_lines(meta),
             "",
-            *config_entry_lines(load_runs(folder), summary["env_id"]),
+            *config_entry_lines(runs, summary["env_id"]),
             f"Protocol: deterministic evaluation on a separate env every {meta['protocol']['eval_freq']:,} env steps "
             f"({meta['protocol']['eval_episodes']} episodes), final evaluation over {meta['protocol']['final_eval_episodes']} "
             "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
