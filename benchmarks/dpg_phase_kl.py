@@ -18,8 +18,7 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_hmfp import HMFP
-from sb3_hmfp.config import load_entry, normalize_kwargs, to_hmfp_kwargs
-from sb3_hmfp.walker import make_envs
+from sb3_hmfp.config import load_entry, make_envs, normalize_kwargs, to_hmfp_kwargs
 
 ENV_ID = "BipedalWalker-v3"
 

@@ -36,9 +36,8 @@ from stable_baselines3.common.vec_env import VecNormalize
 from sb3_hmfp import HMFP
 from sb3_hmfp.checkpoints import save_durably, write_json_atomically
 from sb3_hmfp.checks import UsageError, check_distinct, check_positive
-from sb3_hmfp.config import load_entry, normalize_kwargs, to_hmfp_kwargs
+from sb3_hmfp.config import load_entry, make_envs, normalize_kwargs, to_hmfp_kwargs
 from sb3_hmfp.pretrained import frozen_statistics
-from sb3_hmfp.walker import make_envs
 
 ENV_ID = "BipedalWalker-v3"
 #: PPO going on; HMFP.from_ppo as it comes (its critic warms up first); HMFP.from_ppo without the warm-up.

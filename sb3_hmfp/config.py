@@ -1,10 +1,16 @@
-"""Read an HMFP entry of an rl-zoo style ``hyperparams/*.yml`` file into constructor arguments."""
+"""
+Read an HMFP entry of an rl-zoo style ``hyperparams/*.yml`` file into constructor arguments and envs, for scripts
+that build HMFP themselves. The entry points (the main job, ``train``, the benchmark) build theirs with rl-zoo's
+``ExperimentManager`` (``sb3_hmfp.zoo.experiment``).
+"""
 
 import pathlib
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.utils import LinearSchedule
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from torch import nn
 
 #: The project's own rl-zoo style config file.
@@ -91,3 +97,13 @@ def normalize_kwargs(entry: dict[str, Any]) -> dict[str, Any] | None:
     if isinstance(normalize, str):
         return eval(normalize, {"dict": dict})
     return {} if normalize else None
+
+
+def make_envs(env_id: str, n_envs: int, seed: int, normalize: dict | None, training: bool) -> VecEnv:
+    """A ``DummyVecEnv`` of monitored envs, wrapped in ``VecNormalize`` when ``normalize`` is not None."""
+    env = make_vec_env(env_id, n_envs=n_envs, seed=seed)
+    if normalize is not None:
+        env = VecNormalize(env, training=training, **normalize)
+        if not training:
+            env.norm_reward = False
+    return env

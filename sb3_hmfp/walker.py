@@ -6,8 +6,10 @@ The main job: train HMFP on BipedalWalker-v3 with a progress bar, evaluate it, s
 Writes ``<output>/<name>.zip`` (the model; ``<name>`` is ``hmfp_<env>`` unless ``--name`` says otherwise),
 ``<output>/vecnormalize.pkl`` (observation
 statistics), ``<output>/checkpoints/`` (model, replay buffer and statistics every ``--save-freq``
-steps; ``--resume`` continues from the latest), ``<output>/eval/`` (``EvalCallback`` results) and
-TensorBoard logs in ``<output>/tb``.
+steps; ``--resume`` continues from the latest), ``<output>/eval/`` (``EvalCallback`` results),
+TensorBoard logs in ``<output>/tb`` and rl-zoo's log folder ``<output>/zoo`` (monitor files, the entry as read).
+The model and envs are built from the config entry by rl-zoo's ``ExperimentManager``, as ``train`` and the benchmark
+build theirs.
 """
 
 import argparse
@@ -18,25 +20,15 @@ import shutil
 import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import EvalCallback
-from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.vec_env import VecEnv, VecNormalize, sync_envs_normalization
+from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
 
 from sb3_hmfp import HMFP
 from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, checkpoint_steps, complete_checkpoints
 from sb3_hmfp.checkpoints import Checkpoint, check_readable, newest_complete, save_durably, write_json_atomically
 from sb3_hmfp.checks import UsageError, check_env, check_positive
-from sb3_hmfp.config import DEFAULT_HYPERPARAMS, evaluation_seed, load_entry, normalize_kwargs, to_hmfp_kwargs
-
-
-def make_envs(env_id: str, n_envs: int, seed: int, normalize: dict | None, training: bool) -> VecEnv:
-    """A ``DummyVecEnv`` of monitored envs, wrapped in ``VecNormalize`` when ``normalize`` is not None."""
-    env = make_vec_env(env_id, n_envs=n_envs, seed=seed)
-    if normalize is not None:
-        env = VecNormalize(env, training=training, **normalize)
-        if not training:
-            env.norm_reward = False
-    return env
+from sb3_hmfp.config import DEFAULT_HYPERPARAMS, evaluation_seed, load_entry, normalize_kwargs
+from sb3_hmfp.zoo.experiment import experiment_manager
 
 
 def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict] | None:
@@ -90,7 +82,7 @@ def restore_evaluations(callback: EvalCallback, log_path: pathlib.Path, steps: i
             callback.best_mean_reward = float(np.max(np.mean(history["results"], axis=1)))
 
 
-RUN_FILES = ("checkpoints", "eval", "tb", "summary.json", "vecnormalize.pkl")
+RUN_FILES = ("checkpoints", "eval", "tb", "zoo", "summary.json", "vecnormalize.pkl")
 
 
 def held_run_files(output: pathlib.Path, models_only: bool = False) -> list[str]:
@@ -198,13 +190,7 @@ def train_walker(
         print(f"{output} is finished ({finished['timesteps']} steps of {n_timesteps}): nothing to resume")
         return finished
     n_envs = int(entry.get("n_envs", 1))
-    normalize = normalize_kwargs(entry)
-    kwargs = to_hmfp_kwargs(entry)
-
-    env = make_envs(env_id, n_envs, seed, normalize, training=True)
-    n_eval_envs = min(eval_envs, max(eval_episodes, final_eval_episodes))
-    eval_env = make_envs(env_id, n_eval_envs, evaluation_seed(seed, 1000), normalize, training=False)
-    previous = resume_point(checkpoints, normalize is not None) if resume else None
+    previous = resume_point(checkpoints, normalize_kwargs(entry) is not None) if resume else None
     if resume and previous is None and held_run_files(output):
         if (
             (output / "summary.json").exists()
@@ -219,6 +205,24 @@ def train_walker(
         # most one checkpoint, cut short, are there): nothing to resume, nothing worth keeping.
         print(f"No complete checkpoint in {checkpoints}: starting afresh")
         prepare_output(output, resume=False, overwrite=True)
+
+    # The model and its envs as rl-zoo builds them from the entry (as the benchmark and ``train`` do).
+    run_args = dict(env=env_id, n_timesteps=n_timesteps, seed=seed, hyperparams=str(hyperparams), resume=resume)
+    experiment = experiment_manager(
+        argparse.Namespace(**run_args),
+        "hmfp",
+        env_id,
+        output / "zoo",
+        n_timesteps=n_timesteps,
+        seed=seed,
+        config=hyperparams,
+        tensorboard_log=str(output / "tb"),
+        verbose=verbose,
+    )
+    model, _ = experiment.setup_experiment()
+    env = model.get_env()
+    eval_env = experiment.create_envs(min(eval_envs, max(eval_episodes, final_eval_episodes)), eval_env=True)
+    eval_env.seed(evaluation_seed(seed, 1000))
     if previous is not None:
         steps, manifest = previous
         path, buffer, statistics, _ = checkpoint_files(checkpoints, "hmfp", steps)
@@ -227,10 +231,6 @@ def train_walker(
         model = HMFP.load(path, env=env, tensorboard_log=str(output / "tb"), verbose=verbose)
         model.load_replay_buffer(buffer)
         print(f"Resuming from {path} ({steps} steps)")
-    else:
-        model = HMFP(
-            entry.get("policy", "MlpPolicy"), env, seed=seed, tensorboard_log=str(output / "tb"), verbose=verbose, **kwargs
-        )
 
     checkpoint = RunCheckpointCallback(
         max(save_freq // n_envs, 1),

@@ -72,6 +72,22 @@ def test_trains_evaluates_saves_and_resumes(tmp_path, tiny_config, capsys):
     assert summary["timesteps"] == 768
 
 
+def test_the_entry_is_read_as_rl_zoo_reads_it_frame_stack_and_env_kwargs_included(tmp_path, tiny_config):
+    """The main job builds its model and envs with rl-zoo's ExperimentManager, so every key of an entry counts."""
+    entries = yaml.safe_load(tiny_config.read_text())
+    entries["Pendulum-v1"].update(frame_stack=2, env_kwargs=dict(g=5.0))
+    del entries["Pendulum-v1"]["normalize"]  # VecFrameStack over VecNormalize: SB3's replay buffers take unstacked originals
+    tiny_config.write_text(yaml.safe_dump(entries))
+    output = tmp_path / "run"
+    train_walker(output, "Pendulum-v1", hyperparams=tiny_config, eval_freq=256, eval_episodes=1, final_eval_episodes=1)
+    assert HMFP.load(output / "hmfp_Pendulum-v1.zip").observation_space.shape == (6,)  # two stacked frames of 3
+    (params,) = (output / "zoo").glob("hmfp/Pendulum-v1_*/Pendulum-v1")
+    assert yaml.unsafe_load((params / "args.yml").read_text())["hyperparams"] == str(tiny_config)
+    saved = dict(yaml.unsafe_load((params / "config.yml").read_text()))
+    assert saved["frame_stack"] == 2 and saved["env_kwargs"] == dict(g=5.0)
+    assert not (output / "vecnormalize.pkl").exists()
+
+
 def test_evaluations_step_several_envs_together(tmp_path, tiny_config, monkeypatch):
     import stable_baselines3.common.callbacks as callbacks
     from stable_baselines3.common.evaluation import evaluate_policy

@@ -344,33 +344,25 @@ def read_state(run_dir: pathlib.Path, checkpoint: pathlib.Path | None = None) ->
 
 
 def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path | None, entry_name: str | None, entries: dict):
-    from rl_zoo3.exp_manager import ExperimentManager
-
     from sb3_hmfp.config import DEFAULT_HYPERPARAMS
-    from sb3_hmfp.zoo import register
+    from sb3_hmfp.zoo.experiment import experiment_manager
 
-    register()
     config = (spec.config or str(DEFAULT_HYPERPARAMS)) if spec.algo == "hmfp" else None
     if entry_name not in (None, spec.env_id, "default"):
         # An earlier version's entry (rl-zoo's HalfCheetah-v4 for HalfCheetah-v5), unchanged, under this env's name,
         # which is the one ExperimentManager looks up (JSON, which is YAML).
         config = str(run_dir / "config.yml")
         write_json_atomically(run_dir / "config.yml", {spec.env_id: entries[entry_name]})
-    args = argparse.Namespace(**dataclasses.asdict(spec))
-    return ExperimentManager(
-        args,
+    return experiment_manager(
+        argparse.Namespace(**dataclasses.asdict(spec)),
         spec.algo,
         spec.env_id,
-        str(run_dir / "zoo"),
+        run_dir / "zoo",
         n_timesteps=spec.n_timesteps,
-        eval_freq=-1,
-        save_freq=-1,
-        trained_agent=str(checkpoint / "model.zip") if checkpoint else "",
         seed=spec.seed,
-        verbose=0,
-        device="cpu",
         config=config,
-        log_interval=-1,
+        trained_agent=str(checkpoint / "model.zip") if checkpoint else "",
+        device="cpu",
     )
 
 
