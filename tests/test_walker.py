@@ -88,6 +88,15 @@ def test_the_entry_is_read_as_rl_zoo_reads_it_frame_stack_and_env_kwargs_include
     assert not (output / "vecnormalize.pkl").exists()
 
 
+def test_a_new_run_ignores_statistics_in_the_working_directory(tmp_path, tiny_config, monkeypatch):
+    """rl-zoo reads <env>/vecnormalize.pkl relative to the working directory for a run without a trained agent."""
+    (tmp_path / "Pendulum-v1").mkdir()
+    (tmp_path / "Pendulum-v1" / "vecnormalize.pkl").write_bytes(b"another run's statistics")
+    monkeypatch.chdir(tmp_path)
+    summary = train_walker(tmp_path / "run", "Pendulum-v1", hyperparams=tiny_config, eval_freq=256, final_eval_episodes=1)
+    assert summary["timesteps"] == 512
+
+
 def test_evaluations_step_several_envs_together(tmp_path, tiny_config, monkeypatch):
     import stable_baselines3.common.callbacks as callbacks
     from stable_baselines3.common.evaluation import evaluate_policy

@@ -41,7 +41,7 @@ def experiment_manager(
     from sb3_hmfp.zoo import register
 
     register()
-    return ExperimentManager(
+    experiment = ExperimentManager(
         args,
         algo,
         env_id,
@@ -57,3 +57,9 @@ def experiment_manager(
         config=None if config is None else str(config),
         log_interval=-1,
     )
+    if not trained_agent:
+        # rl-zoo loads a new run's VecNormalize statistics from <dirname(trained_agent)>/<env>/vecnormalize.pkl when that
+        # file exists: for an empty trained_agent, a path relative to the working directory, which may hold another
+        # run's. Point it inside the run's own log folder, where rl-zoo writes no such file.
+        experiment.trained_agent = str(pathlib.Path(log_folder) / "new-run.zip")
+    return experiment
