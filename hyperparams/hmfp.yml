@@ -140,8 +140,8 @@ MountainCarContinuous-v0:
 
 # MuJoCo (v5 envs). The walker's entry with the critic settings of rl-zoo's TD3 and SAC entries for MuJoCo (Q target
 # discounted by 0.99, a 1M-sample buffer, 10k learning starts, a 256-256 critic), 256-256 policy and value networks
-# and a narrower Gaussian (log_std_init -1); observations normalised for PPO's part, rewards not. Not swept; seeds 0
-# and 1 at 1M: benchmarks/results/HalfCheetah-v5 (7,824.7 and 10,376.2; PPO with rl-zoo's entry 6,631.9 and 4,723.4).
+# and a narrower Gaussian (log_std_init -1); observations normalised for PPO's part, rewards not. Not swept; 3 seeds
+# at 1M: benchmarks/results/HalfCheetah-v5, IQM 9,037.3 (7,824.7, 10,376.2, 8,911.1; PPO with rl-zoo's entry 5,457.5).
 HalfCheetah-v5: &mujoco
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
