@@ -28,7 +28,7 @@ from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, checkpoi
 from sb3_hmfp.checkpoints import Checkpoint, check_readable, newest_complete, save_durably, write_json_atomically
 from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, evaluation_seed, load_entry, normalize_kwargs
-from sb3_hmfp.zoo.experiment import experiment_manager
+from sb3_hmfp.zoo.experiment import experiment_manager, setup
 
 
 def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict] | None:
@@ -219,7 +219,7 @@ def train_walker(
         tensorboard_log=str(output / "tb"),
         verbose=verbose,
     )
-    model, _ = experiment.setup_experiment()
+    model = setup(experiment)
     env = model.get_env()
     eval_env = experiment.create_envs(min(eval_envs, max(eval_episodes, final_eval_episodes)), eval_env=True)
     eval_env.seed(evaluation_seed(seed, 1000))
@@ -228,7 +228,7 @@ def train_walker(
         path, buffer, statistics, _ = checkpoint_files(checkpoints, "hmfp", steps)
         if isinstance(env, VecNormalize):
             env = VecNormalize.load(str(statistics), env.venv)
-        model = HMFP.load(path, env=env, tensorboard_log=str(output / "tb"), verbose=verbose)
+        model = HMFP.load(path, env=env, tensorboard_log=experiment.tensorboard_log, verbose=verbose)
         model.load_replay_buffer(buffer)
         print(f"Resuming from {path} ({steps} steps)")
 
@@ -248,7 +248,7 @@ def train_walker(
         best_model_save_path=str(output / "eval"),
         deterministic=True,
     )
-    callbacks = [evaluation, checkpoint]
+    callbacks = [evaluation, checkpoint, *experiment.callbacks]  # the entry's own callbacks after the run's
     if previous is not None:
         restore_evaluations(evaluation, output / "eval", previous[0])
     remaining = max(n_timesteps - model.num_timesteps, 0)

@@ -1,5 +1,6 @@
 """The main job (``python -m sb3_hmfp.walker``) and the config reader, on a cheap environment."""
 
+import argparse
 import importlib.util
 import json
 import os
@@ -70,6 +71,17 @@ def test_trains_evaluates_saves_and_resumes(tmp_path, tiny_config, capsys):
     summary = train_walker(output, n_timesteps=768, resume=True, **common)
     assert "Resuming from" in capsys.readouterr().out
     assert summary["timesteps"] == 768
+    # TensorBoard logs under the env's name (rl-zoo's layout); the resumed piece logs on into the same run's folder.
+    assert [path.relative_to(output / "tb").as_posix() for path in (output / "tb").glob("*/*")] == ["Pendulum-v1/HMFP_1"]
+
+
+def test_the_entrys_callbacks_run(tmp_path, tiny_config):
+    entries = yaml.safe_load(tiny_config.read_text())
+    stop = {"stable_baselines3.common.callbacks.StopTrainingOnMaxEpisodes": dict(max_episodes=1)}
+    entries["Pendulum-v1"]["callback"] = [stop]  # one 200-step episode per env: 400 of the 512 steps
+    tiny_config.write_text(yaml.safe_dump(entries))
+    summary = train_walker(tmp_path / "run", "Pendulum-v1", hyperparams=tiny_config, eval_freq=256, final_eval_episodes=1)
+    assert summary["timesteps"] == 400
 
 
 def test_the_entry_is_read_as_rl_zoo_reads_it_frame_stack_and_env_kwargs_included(tmp_path, tiny_config):
@@ -83,9 +95,21 @@ def test_the_entry_is_read_as_rl_zoo_reads_it_frame_stack_and_env_kwargs_include
     assert HMFP.load(output / "hmfp_Pendulum-v1.zip").observation_space.shape == (6,)  # two stacked frames of 3
     (params,) = (output / "zoo").glob("hmfp/Pendulum-v1_*/Pendulum-v1")
     assert yaml.unsafe_load((params / "args.yml").read_text())["hyperparams"] == str(tiny_config)
-    saved = dict(yaml.unsafe_load((params / "config.yml").read_text()))
-    assert saved["frame_stack"] == 2 and saved["env_kwargs"] == dict(g=5.0)
-    assert not (output / "vecnormalize.pkl").exists()
+    assert dict(yaml.unsafe_load((params / "config.yml").read_text()))["frame_stack"] == 2
+
+
+def test_training_and_evaluation_envs_take_the_entrys_env_kwargs(tmp_path, tiny_config):
+    """rl-zoo gives evaluation envs only the command line's env_kwargs: a run would be evaluated on another env."""
+    from sb3_hmfp.zoo.experiment import experiment_manager, setup
+
+    entries = yaml.safe_load(tiny_config.read_text())
+    entries["Pendulum-v1"]["env_kwargs"] = dict(g=5.0)
+    tiny_config.write_text(yaml.safe_dump(entries))
+    experiment = experiment_manager(argparse.Namespace(), "hmfp", "Pendulum-v1", tmp_path, 512, 0, config=tiny_config)
+    model = setup(experiment)
+    eval_env = experiment.create_envs(2, eval_env=True)
+    assert [env.unwrapped.g for env in model.get_env().venv.envs] == [5.0, 5.0]
+    assert [env.unwrapped.g for env in eval_env.venv.envs] == [5.0, 5.0]
 
 
 def test_a_new_run_ignores_statistics_in_the_working_directory(tmp_path, tiny_config, monkeypatch):

@@ -407,6 +407,8 @@ class BenchmarkRun:
     """
 
     def __init__(self, spec: RunSpec, run_dir: pathlib.Path, parent_pid: int | None, started: float) -> None:
+        from sb3_hmfp.zoo.experiment import setup
+
         self.spec, self.run_dir, self.parent_pid, self.started = spec, run_dir, parent_pid, started
         restore_folders(run_dir)
         self.checkpoint = trusted_checkpoint(run_dir)
@@ -426,7 +428,7 @@ class BenchmarkRun:
         if self.checkpoint is not None:
             sync_best(run_dir, self.state, self.state["timesteps"])
         self.experiment = _experiment(spec, run_dir, self.checkpoint, entry_name, entries)
-        self.model, _ = self.experiment.setup_experiment()
+        self.model = setup(self.experiment)
         # One set of evaluation envs for the periodic and the final evaluations, whose episodes follow on from each
         # other.
         n_eval_envs = min(spec.eval_envs, max(spec.eval_episodes, spec.final_eval_episodes))

@@ -21,7 +21,8 @@ def experiment_manager(
     rl-zoo's ``ExperimentManager`` for one run, with HMFP registered, as ``python -m sb3_hmfp.train`` builds it:
     it reads the config entry (schedules, ``policy_kwargs``, ``normalize``, wrappers, callbacks, ``env_kwargs``,
     ``frame_stack``), builds the training envs (``setup_experiment``) and evaluation envs (``create_envs``), and
-    the model. Its own evaluation and checkpoint callbacks are off: each entry point attaches its own.
+    the model (:func:`setup`). Its own evaluation and checkpoint callbacks are off: each entry point attaches its
+    own, and the entry's (``callbacks``).
 
     :param args: the run's arguments, which rl-zoo writes to ``args.yml`` in its log folder
     :param algo: rl-zoo algorithm name (``hmfp``, ``ppo``, ...)
@@ -63,3 +64,17 @@ def experiment_manager(
         # run's. Point it inside the run's own log folder, where rl-zoo writes no such file.
         experiment.trained_agent = str(pathlib.Path(log_folder) / "new-run.zip")
     return experiment
+
+
+def setup(experiment):
+    """
+    ``experiment.setup_experiment()``: the model on its training envs, the entry read. The evaluation envs that
+    ``create_envs(eval_env=True)`` builds then take the entry's ``env_kwargs`` too (rl-zoo gives them only the
+    command line's), so that a run is evaluated on the env it trains on.
+
+    :return: the model
+    """
+    model, _ = experiment.setup_experiment()
+    if not experiment.eval_env_kwargs:
+        experiment.eval_env_kwargs = experiment.env_kwargs
+    return model
