@@ -173,7 +173,8 @@ HalfCheetah-v5: &mujoco
   averaged_policy_tau: 0.1
 
 # Hopper, Walker2d and Ant: the HalfCheetah-v5 entry, unchanged (rl-zoo's TD3 and SAC also train the four with one
-# entry).
+# entry). A screen, 2 seeds at 300k: Hopper 2,892.3 and 420.5, Walker2d 1,461.6 and 829.8, Ant 1,611.0 and 1,205.5
+# (benchmarks/results/<env>-halfcheetah-entry); not yet run at 1M.
 Hopper-v5: *mujoco
 Walker2d-v5: *mujoco
 Ant-v5: *mujoco
