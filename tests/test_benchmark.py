@@ -1,5 +1,6 @@
 """The benchmark command: a tiny benchmark, kill-and-resume, the report subcommand, bad input."""
 
+import importlib.util
 import json
 import os
 import pathlib
@@ -9,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import gymnasium as gym
 import numpy as np
 import optuna
 import pytest
@@ -888,6 +890,8 @@ def test_every_benchmark_config_is_a_valid_hmfp_entry(path):
     entries = read_yml(path)
     assert entries, f"{path} has no entry"
     for env_id, entry in entries.items():
+        if importlib.util.find_spec("mujoco") is None and "mujoco" in str(gym.spec(env_id).entry_point):
+            pytest.skip(f"{env_id} needs the mujoco extra, which Python 3.10's test extras leave out")
         kwargs = to_hmfp_kwargs(dict(entry))
         normalize_kwargs(entry)
         needed = max(kwargs.get("learning_starts", 0), kwargs.get("off_policy_batch_size", 0), 1000)
