@@ -1,5 +1,7 @@
 """Small deterministic environments whose every transition a test can predict."""
 
+import importlib.util
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
@@ -48,3 +50,8 @@ class DictObsWrapper(gym.ObservationWrapper):
 def counter_env(max_episode_steps: int = 5, terminate_at: int | None = None, **kwargs) -> gym.Env:
     """A ``CounterEnv`` truncated by ``TimeLimit`` after ``max_episode_steps``."""
     return gym.wrappers.TimeLimit(CounterEnv(terminate_at=terminate_at, **kwargs), max_episode_steps=max_episode_steps)
+
+
+def needs_missing_mujoco(env_id: str) -> bool:
+    """Whether ``env_id`` is a MuJoCo env and the ``mujoco`` extra is not installed (Python 3.10's test extras)."""
+    return importlib.util.find_spec("mujoco") is None and "mujoco" in str(gym.spec(env_id).entry_point)

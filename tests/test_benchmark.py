@@ -1,6 +1,5 @@
 """The benchmark command: a tiny benchmark, kill-and-resume, the report subcommand, bad input."""
 
-import importlib.util
 import json
 import os
 import pathlib
@@ -10,10 +9,10 @@ import subprocess
 import sys
 import time
 
-import gymnasium as gym
 import numpy as np
 import optuna
 import pytest
+from envs import needs_missing_mujoco
 
 from sb3_hmfp import HMFP
 from sb3_hmfp.benchmark.__main__ import main as benchmark_main
@@ -890,7 +889,7 @@ def test_every_benchmark_config_is_a_valid_hmfp_entry(path):
     entries = read_yml(path)
     assert entries, f"{path} has no entry"
     for env_id, entry in entries.items():
-        if importlib.util.find_spec("mujoco") is None and "mujoco" in str(gym.spec(env_id).entry_point):
+        if needs_missing_mujoco(env_id):
             pytest.skip(f"{env_id} needs the mujoco extra, which Python 3.10's test extras leave out")
         kwargs = to_hmfp_kwargs(dict(entry))
         normalize_kwargs(entry)

@@ -1,7 +1,6 @@
 """The main job (``python -m sb3_hmfp.walker``) and the config reader, on a cheap environment."""
 
 import argparse
-import importlib.util
 import json
 import os
 import pathlib
@@ -11,10 +10,10 @@ import subprocess
 import sys
 import time
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from envs import needs_missing_mujoco
 
 from sb3_hmfp import HMFP
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs, to_hmfp_kwargs
@@ -183,9 +182,8 @@ def test_project_config_builds_valid_models():
     """Every shipped entry builds; MuJoCo entries need the mujoco extra, which Python 3.10's test extras leave out."""
     entries = yaml.safe_load(DEFAULT_HYPERPARAMS.read_text())
     assert "BipedalWalker-v3" in entries
-    has_mujoco = importlib.util.find_spec("mujoco") is not None
     for env_id, entry in entries.items():
-        if not has_mujoco and "mujoco" in str(gym.spec(env_id).entry_point):
+        if needs_missing_mujoco(env_id):
             continue
         kwargs = to_hmfp_kwargs(entry)
         assert "n_timesteps" not in kwargs and "normalize" not in kwargs
