@@ -172,9 +172,16 @@ HalfCheetah-v5: &mujoco
   dpg_target_kl: 0.02
   averaged_policy_tau: 0.1
 
-# Hopper, Walker2d and Ant: the HalfCheetah-v5 entry, unchanged (rl-zoo's TD3 and SAC also train the four with one
-# entry). A screen, 2 seeds at 300k: Hopper 2,892.3 and 420.5, Walker2d 1,461.6 and 829.8, Ant 1,611.0 and 1,205.5
-# (benchmarks/results/<env>-halfcheetah-entry); not yet run at 1M.
-Hopper-v5: *mujoco
+# Hopper: the HalfCheetah-v5 entry without the trust region on the DPG step. A screen, 2 seeds at 300k: 3,191.3 and
+# 3,261.0 without it, 2,892.3 and 420.5 with it (benchmarks/results/archive/Hopper-v5-no-trust-region and
+# benchmarks/results/Hopper-v5-halfcheetah-entry).
+Hopper-v5:
+  <<: *mujoco
+  dpg_kl_coef: 0.0
+  dpg_target_kl: null
+
+# Walker2d and Ant: the HalfCheetah-v5 entry, unchanged (rl-zoo's TD3 and SAC also train the four with one entry). A
+# screen, 2 seeds at 300k: Walker2d 1,461.6 and 829.8, Ant 1,611.0 and 1,205.5 (benchmarks/results/<env>-halfcheetah-
+# entry); not yet run at 1M.
 Walker2d-v5: *mujoco
 Ant-v5: *mujoco
