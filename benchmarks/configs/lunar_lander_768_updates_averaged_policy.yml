@@ -1,7 +1,7 @@
 # Does HMFP land LunarLanderContinuous-v3 on every seed within 300k env steps? hmfp.yml's Lunar entry with twice the
 # off-policy updates (768 of 256 per 2048-step rollout, 0.375 per env step), acting with a Polyak average of the
 # policy's weights (averaged_policy_tau 0.1). Run by
-# `bash benchmarks/lunar_lander_screen.sh 768-updates-averaged-policy SEED...`.
+# the command of docs/results.md's LunarLanderContinuous-v3 section.
 LunarLanderContinuous-v3:
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'

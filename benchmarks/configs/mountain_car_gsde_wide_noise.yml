@@ -1,7 +1,8 @@
 # Does HMFP reach MountainCarContinuous-v0's flag (>= 90) on every seed within 100k env steps? rl-zoo's PPO entry for
 # the env (gSDE exploration, gamma 0.9999, gae_lambda 0.9, clip 0.1, its entropy and value coefficients, normalised
 # observations and rewards) on 4 envs of 64-step rollouts, with TD3's critic options and 64 off-policy updates of 256
-# per 256-step rollout; wider noise (log_std_init -1: the actions' gSDE noise near the bounds). Run by `bash benchmarks/mountain_car_screen.sh gsde-wide-noise SEED...`.
+# per 256-step rollout; wider noise (log_std_init -1: the actions' gSDE noise near the bounds). Run
+# by the command of docs/results.md's MountainCarContinuous-v0 section.
 MountainCarContinuous-v0:
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'

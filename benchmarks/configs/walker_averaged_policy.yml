@@ -1,11 +1,9 @@
-# BipedalWalker-v3: walker_trust_region_batch_512_zoo_critic.yml (256 off-policy updates of batch 512 per 2048-step
-# rollout under the trust region toward a target KL of 0.02, the Q target discounted by 0.98, tau 0.02) with the
-# deployed policy a Polyak average of the policy's weights, stepped by 0.1 after each rollout's updates
-# (averaged_policy_tau: about the last 10 rollouts, 20k env steps); training is that config's own. The only change.
-# Run at 500k steps by:
-#   bash benchmarks/walker_stability_screen.sh trust-region-batch-512-zoo-critic-averaged-policy 0
-# Result: benchmarks/results/BipedalWalker-v3-trust-region-batch-512-zoo-critic-averaged-policy (see
-# benchmarks/NOTES.md).
+# Does acting with an average of the policy's weights stop the walker's falls? BipedalWalker-v3: 256 off-policy updates
+# of batch 512 per 2048-step rollout under the trust region toward a target KL of 0.02, the Q target discounted by
+# 0.98, tau 0.02, and the deployed policy a Polyak average of the policy's weights, stepped by 0.1 after each
+# rollout's updates (averaged_policy_tau). hyperparams/hmfp.yml's BipedalWalker-v3 entry is this entry at 500k steps.
+# Run at 500k steps by the command of docs/results.md's BipedalWalker-v3 section; result:
+# benchmarks/results/BipedalWalker-v3-trust-region-batch-512-zoo-critic-averaged-policy.
 BipedalWalker-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
