@@ -4,9 +4,9 @@ The main job: train HMFP on BipedalWalker-v3 with a progress bar, evaluate it, s
     python -m sb3_hmfp.walker --n-timesteps 500000 --output runs/BipedalWalker-v3
 
 Writes ``<output>/<name>.zip`` (the model; ``<name>`` is ``hmfp_<env>`` unless ``--name`` says otherwise),
-``<output>/vecnormalize.pkl`` (observation
-statistics), ``<output>/checkpoints/`` (model, replay buffer and statistics every ``--save-freq``
-steps; ``--resume`` continues from the latest), ``<output>/eval/`` (``EvalCallback`` results),
+``<output>/vecnormalize.pkl`` (observation statistics), ``<output>/checkpoints/`` (model, replay buffer and
+statistics every ``--save-freq`` steps; ``--resume`` continues from the newest complete one), ``<output>/eval/``
+(``EvalCallback``'s ``evaluations.npz``), ``<output>/best/`` (the best-evaluated model with its statistics),
 TensorBoard logs in ``<output>/tb`` and rl-zoo's log folder ``<output>/zoo`` (monitor files, the entry as read).
 The model and envs are built from the config entry by rl-zoo's ``ExperimentManager``, as ``train`` and the benchmark
 build theirs.
@@ -19,70 +19,24 @@ import shutil
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.callbacks import EvalCallback
 from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.vec_env import VecNormalize, sync_envs_normalization
+from stable_baselines3.common.vec_env import sync_envs_normalization
 
-from sb3_hmfp import HMFP
-from sb3_hmfp.callbacks import RunCheckpointCallback, checkpoint_files, checkpoint_steps, complete_checkpoints
-from sb3_hmfp.checkpoints import Checkpoint, check_readable, newest_complete, save_durably, write_json_atomically
+from sb3_hmfp.callbacks import RunCheckpointCallback, RunEvalCallback
+from sb3_hmfp.checkpoints import (
+    checkpoint_steps,
+    complete_checkpoints,
+    load_checkpoint,
+    restore_folder,
+    resume_point,
+    save_durably,
+    write_json_atomically,
+)
 from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, evaluation_seed, load_entry, normalize_kwargs
 from sb3_hmfp.zoo.experiment import experiment_manager, setup
 
-
-def resume_point(checkpoints: pathlib.Path, normalize: bool) -> tuple[int, dict] | None:
-    """
-    The newest *complete* checkpoint in ``checkpoints`` (its manifest written last, every file there and
-    readable) and its manifest. A checkpoint a kill cut short, or whose files are damaged, is skipped with a
-    one-line warning naming it (``sb3_hmfp.checkpoints.newest_complete``). A folder with no manifest at all was
-    written before manifests existed: its newest checkpoint whose files read is taken, with a warning (its training
-    time so far is not known).
-
-    :param normalize: whether the run normalises (its checkpoints then hold VecNormalize statistics)
-    """
-    steps_of = {}  # each candidate's step count
-    for steps in checkpoint_steps(checkpoints, "hmfp", "zip"):
-        model, buffer, statistics, manifest = checkpoint_files(checkpoints, "hmfp", steps)
-        steps_of[Checkpoint(model, manifest, model, (buffer, statistics) if normalize else (buffer,))] = steps
-    candidates = list(steps_of)
-    if any(checkpoint.marker.exists() for checkpoint in candidates):
-        newest = newest_complete(candidates)
-        return None if newest is None else (steps_of[newest[0]], newest[1])
-    for checkpoint in candidates:  # no manifest at all: a run from before manifests existed, if its files read
-        try:
-            check_readable(checkpoint.model, checkpoint.pickles)
-        except (ValueError, OSError) as error:
-            print(f"warning: skipping the incomplete checkpoint {checkpoint.name}: {error}")
-            continue
-        print(
-            f"warning: {checkpoint.name} has no manifest (written before manifests existed, or by a run stopped "
-            "just before its manifest): resuming from it; the training time so far is not known"
-        )
-        steps = steps_of[checkpoint]
-        return steps, {"timesteps": steps, "train_seconds": 0.0}
-    return None
-
-
-def restore_evaluations(callback: EvalCallback, log_path: pathlib.Path, steps: int) -> None:
-    """
-    Give a resumed run's ``EvalCallback`` the run's evaluation history up to its checkpoint (evaluations made
-    after it were of work that is being redone), and the best mean return so far, so that ``best_model.zip`` is
-    replaced only by a better model.
-    """
-    path = log_path / "evaluations.npz"
-    if not path.exists():
-        return
-    with np.load(path) as history:
-        keep = history["timesteps"] <= steps
-        callback.evaluations_timesteps = history["timesteps"][keep].tolist()
-        callback.evaluations_results = history["results"][keep].tolist()
-        callback.evaluations_length = history["ep_lengths"][keep].tolist()
-        if len(history["results"]):
-            callback.best_mean_reward = float(np.max(np.mean(history["results"], axis=1)))
-
-
-RUN_FILES = ("checkpoints", "eval", "tb", "zoo", "summary.json", "vecnormalize.pkl")
+RUN_FILES = ("checkpoints", "eval", "best", "tb", "zoo", "summary.json", "vecnormalize.pkl")
 
 
 def held_run_files(output: pathlib.Path, models_only: bool = False) -> list[str]:
@@ -190,7 +144,8 @@ def train_walker(
         print(f"{output} is finished ({finished['timesteps']} steps of {n_timesteps}): nothing to resume")
         return finished
     n_envs = int(entry.get("n_envs", 1))
-    previous = resume_point(checkpoints, normalize_kwargs(entry) is not None) if resume else None
+    restore_folder(output / "best")
+    previous = resume_point(checkpoints, "hmfp", normalize_kwargs(entry) is not None) if resume else None
     if resume and previous is None and held_run_files(output):
         if (
             (output / "summary.json").exists()
@@ -224,42 +179,39 @@ def train_walker(
     eval_env = experiment.create_envs(min(eval_envs, max(eval_episodes, final_eval_episodes)), eval_env=True)
     eval_env.seed(evaluation_seed(seed, 1000))
     if previous is not None:
-        steps, manifest = previous
-        path, buffer, statistics, _ = checkpoint_files(checkpoints, "hmfp", steps)
-        if isinstance(env, VecNormalize):
-            env = VecNormalize.load(str(statistics), env.venv)
-        model = HMFP.load(path, env=env, tensorboard_log=experiment.tensorboard_log, verbose=verbose)
-        model.load_replay_buffer(buffer)
-        print(f"Resuming from {path} ({steps} steps)")
+        model = load_checkpoint(model, checkpoints, previous[0])
+        env = model.get_env()
+        print(f"Resuming from {checkpoints / f'hmfp_{previous[0]}_steps.zip'} ({previous[0]} steps)")
 
+    # The evaluation comes before the checkpoint of the same step: a kill between the two then resumes from the
+    # checkpoint before, and makes that evaluation again, where the other order would skip it for good.
+    evaluation = RunEvalCallback(
+        eval_env,
+        eval_episodes,
+        eval_freq,
+        best_model_save_path=output / "best",
+        log_path=output / "eval",
+        train_seconds=previous[1]["train_seconds"] if previous else 0.0,
+    )
     checkpoint = RunCheckpointCallback(
         max(save_freq // n_envs, 1),
         str(checkpoints),
-        train_seconds_before=previous[1]["train_seconds"] if previous else 0.0,
+        state=lambda: {"train_seconds": evaluation.train_seconds()},
         keep=keep_checkpoints,
-    )
-    # The evaluation comes before the checkpoint of the same step: a kill between the two then resumes from the
-    # checkpoint before, and makes that evaluation again, where the other order would skip it for good.
-    evaluation = EvalCallback(
-        eval_env,
-        n_eval_episodes=eval_episodes,
-        eval_freq=max(eval_freq // n_envs, 1),
-        log_path=str(output / "eval"),
-        best_model_save_path=str(output / "eval"),
-        deterministic=True,
     )
     callbacks = [evaluation, checkpoint, *experiment.callbacks]  # the entry's own callbacks after the run's
     if previous is not None:
-        restore_evaluations(evaluation, output / "eval", previous[0])
+        evaluation.restore(previous[0])
     remaining = max(n_timesteps - model.num_timesteps, 0)
     model.learn(remaining, callback=callbacks, progress_bar=progress_bar, reset_num_timesteps=previous is None)
-    train_seconds = checkpoint.train_seconds()
+    train_seconds = evaluation.train_seconds()
 
     output.mkdir(parents=True, exist_ok=True)
     model_path = output / f"{name or model_name(env_id)}.zip"
     save_durably(model.save, model_path)
-    if isinstance(env, VecNormalize):
-        save_durably(lambda path: env.save(str(path)), output / "vecnormalize.pkl")
+    vec_normalize = model.get_vec_normalize_env()  # under the entry's frame stack, if it has one
+    if vec_normalize is not None:
+        save_durably(lambda path: vec_normalize.save(str(path)), output / "vecnormalize.pkl")
     sync_envs_normalization(env, eval_env)
     mean, std = evaluate_policy(model, eval_env, n_eval_episodes=final_eval_episodes, deterministic=True)
     summary = {

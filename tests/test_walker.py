@@ -297,10 +297,9 @@ def test_checkpoints_from_before_manifests_still_resume(tmp_path, tiny_config, c
 
 
 def test_resumed_eval_callback_replaces_the_best_model_only_with_a_better_one(tmp_path):
-    from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.env_util import make_vec_env
 
-    from sb3_hmfp.walker import restore_evaluations
+    from sb3_hmfp.callbacks import RunEvalCallback
 
     log = tmp_path / "eval"
     log.mkdir()
@@ -310,10 +309,16 @@ def test_resumed_eval_callback_replaces_the_best_model_only_with_a_better_one(tm
         results=np.array([[-5.0], [7.0], [9.0]]),
         ep_lengths=np.array([[10], [10], [10]]),
     )
-    callback = EvalCallback(make_vec_env("Pendulum-v1"), log_path=str(log))
-    restore_evaluations(callback, log, steps=250)
+    callback = RunEvalCallback(make_vec_env("Pendulum-v1"), 1, 100, log_path=log)
+    callback.restore(steps=250)
     assert callback.evaluations_timesteps == [100, 200]  # the evaluation after the checkpoint is redone
-    assert callback.best_mean_reward == 9.0  # but best_model.zip came from it: only a better model replaces it
+    assert callback.best_mean_reward == 9.0  # but the best model came from it: only a better model replaces it
+    best = tmp_path / "best"
+    best.mkdir()
+    (best / "best.json").write_text(json.dumps({"timesteps": 300, "mean_return": 8.5}))
+    callback = RunEvalCallback(make_vec_env("Pendulum-v1"), 1, 100, best_model_save_path=best, log_path=log)
+    callback.restore(steps=250)
+    assert callback.best_mean_reward == 8.5  # the kept best model's own record
 
 
 @pytest.mark.slow
