@@ -128,6 +128,7 @@ class RunCheckpointCallback(CheckpointCallback):
 
     def save(self) -> None:
         """Checkpoint now: SB3's files, flushed to disk, then the manifest, then the oldest checkpoints dropped."""
+        self.num_timesteps = self.model.num_timesteps  # also when called by another callback, before this one's step
         save_freq, self.save_freq = self.save_freq, 1  # CheckpointCallback saves when n_calls % save_freq == 0
         try:
             super()._on_step()

@@ -218,8 +218,8 @@ def newest_manifest(folder: pathlib.Path, prefix: str) -> dict | None:
 
 
 def _candidates(folder: pathlib.Path, prefix: str, normalize: bool | None) -> list[Checkpoint]:
-    candidates = []
-    for steps in checkpoint_steps(folder, prefix, "zip"):
+    candidates = []  # every checkpoint with a model or a manifest (a manifest whose model is gone: a damaged one)
+    for steps in sorted({*checkpoint_steps(folder, prefix, "zip"), *checkpoint_steps(folder, prefix, "json")}, reverse=True):
         model, buffer, statistics, manifest = checkpoint_files(folder, prefix, steps)
         try:  # the files its save wrote (a manifest from before that was recorded: those the run must have)
             files = json.loads(manifest.read_text()).get("files")

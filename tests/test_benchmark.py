@@ -47,6 +47,12 @@ def benchmark_command(*args: str) -> list[str]:
     return [sys.executable, "-m", "sb3_hmfp.benchmark", *args]
 
 
+def newest_manifest(run: pathlib.Path) -> pathlib.Path | None:
+    """The manifest of a benchmark run's newest checkpoint (None: none yet)."""
+    manifests = list((run / "checkpoints").glob("*_steps.json"))
+    return max(manifests, key=lambda path: int(path.name.rsplit("_", 2)[-2])) if manifests else None
+
+
 def table_of(report: str) -> str:
     return "\n".join(line for line in report.splitlines() if line.startswith("|") or line.startswith("Speed ratios"))
 
@@ -93,7 +99,7 @@ def test_best_evaluated_model_is_kept_and_evaluated_on_fresh_episodes(tiny_bench
             np.mean(result["best_returns"])
         )
         # best/ holds the model as it was at that evaluation, not the latest one.
-        saved = HMFP.load(tiny_benchmark / run / "best" / "model.zip") if run.startswith("hmfp") else None
+        saved = HMFP.load(tiny_benchmark / run / "best" / "best_model.zip") if run.startswith("hmfp") else None
         if saved is not None:
             assert saved.num_timesteps == result["best_eval_timesteps"]
         assert (
@@ -125,7 +131,7 @@ def test_replication_table_sets_each_runs_figures_beside_the_papers(tiny_benchma
     assert "| critic loss (last logged) | 0.00061 |" in out and "(seed0 / seed1)" in out
 
 
-def test_best_model_survives_a_kill_between_checkpoint_and_copy(tmp_path):
+def test_best_model_survives_a_kill_in_the_middle_of_its_swap(tmp_path):
     import shutil
 
     folder = tmp_path / "kill"
@@ -150,17 +156,16 @@ def test_best_model_survives_a_kill_between_checkpoint_and_copy(tmp_path):
     benchmark_main(command)
     run = folder / "hmfp_seed0"
     first = json.loads((run / "result.json").read_text())
-    # A kill after the checkpoint that recorded the best evaluation, before best/ was copied from it, and a kill
-    # in the middle of the checkpoint's swap (only checkpoint.old is left).
-    shutil.rmtree(run / "best")
-    (run / "checkpoint").rename(run / "checkpoint.old")
+    # A kill in the middle of best/'s swap: the previous best moved aside to best.old, the new one not yet in place.
+    (run / "best").rename(run / "best.old")
+    shutil.rmtree(run / "best.tmp", ignore_errors=True)
     (run / "result.json").unlink()
     benchmark_main(command)
     again = json.loads((run / "result.json").read_text())
     assert again["timesteps"] == first["timesteps"] == 1024  # resumed from the checkpoint, not trained again
-    assert again["best_eval_timesteps"] == 1024 and again["best_mean_return"] is not None
-    assert HMFP.load(run / "best" / "model.zip").num_timesteps == 1024
-    assert (run / "checkpoint").exists() and not (run / "checkpoint.old").exists()
+    assert again["best_eval_timesteps"] == 1024 and again["best_mean_return"] == first["best_mean_return"]
+    assert HMFP.load(run / "best" / "best_model.zip").num_timesteps == 1024
+    assert not (run / "best.old").exists()
 
 
 def test_best_model_is_evaluated_with_its_own_normalisation(tmp_path):
@@ -193,9 +198,9 @@ def test_best_model_is_evaluated_with_its_own_normalisation(tmp_path):
     )
     run = folder / "hmfp_seed0"
     result = json.loads((run / "result.json").read_text())
-    agent = HMFP.load(run / "best" / "model.zip")
+    agent = HMFP.load(run / "best" / "best_model.zip")
     raw = DummyVecEnv([lambda: Monitor(gym.make("BipedalWalker-v3"))])
-    normalised = VecNormalize.load(str(run / "best" / "BipedalWalker-v3" / "vecnormalize.pkl"), raw)
+    normalised = VecNormalize.load(str(run / "best" / "vecnormalize.pkl"), raw)
     normalised.training, normalised.norm_reward = False, False
     normalised.seed(evaluation_seed(0, 20_000))
     returns, _ = evaluate_policy(agent, normalised, n_eval_episodes=1, deterministic=True, return_episode_rewards=True)
@@ -393,12 +398,12 @@ def test_run_from_before_wall_clock_was_recorded_shows_none_not_a_partial_figure
         result = json.loads((old / run / "result.json").read_text())
         del result["wall_seconds"], result["threshold_wall_seconds"]
         (old / run / "result.json").write_text(json.dumps(result))
-        state_path = old / run / "checkpoint" / "state.json"
-        state = json.loads(state_path.read_text())
-        del state["wall_seconds"]
-        for point in state["curve"]:
-            del point["wall_seconds"]
-        state_path.write_text(json.dumps(state))
+        for state_path in (old / run / "checkpoints").glob("*_steps.json"):
+            state = json.loads(state_path.read_text())
+            del state["wall_seconds"]
+            for point in state["curve"]:
+                del point["wall_seconds"]
+            state_path.write_text(json.dumps(state))
     benchmark_main(["report", str(old)])
     hmfp_row = next(line for line in (old / "report.md").read_text().splitlines() if line.startswith("| hmfp |"))
     assert hmfp_row.split(" | ")[11] == "—"  # longest run (wall-clock minutes)
@@ -428,13 +433,14 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     options = "--env Pendulum-v1 --algos hmfp --seeds 0 1 --n-timesteps 4096 --eval-freq 1024 --eval-episodes 1"
     command = benchmark_command(*options.split(), "--final-eval-episodes", "1", "--refresh", "1", "--output", str(folder))
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    checkpoint_state = folder / "hmfp_seed1" / "checkpoint" / "state.json"
+    checkpoints = folder / "hmfp_seed1" / "checkpoints"
     deadline = time.monotonic() + 240
     curve_so_far = folder / "hmfp_seed1" / "curve.csv"
-    while time.monotonic() < deadline and not (checkpoint_state.exists() and curve_so_far.exists()):
+    while time.monotonic() < deadline and not (list(checkpoints.glob("*_steps.json")) and curve_so_far.exists()):
         time.sleep(0.5)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
+    checkpoint_state = newest_manifest(folder / "hmfp_seed1")
     assert (folder / "hmfp_seed0" / "result.json").exists() and not (folder / "hmfp_seed1" / "result.json").exists()
     saved = json.loads(checkpoint_state.read_text())
     # The unfinished run's curves are on disk beside its checkpoint (a kill may leave them one checkpoint behind).
@@ -456,7 +462,7 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
     subprocess.run(command, check=True, capture_output=True, timeout=300)
     assert os.path.getmtime(folder / "hmfp_seed0" / "result.json") == finished_stamp
     result = json.loads((folder / "hmfp_seed1" / "result.json").read_text())
-    state = json.loads((folder / "hmfp_seed1" / "checkpoint" / "state.json").read_text())
+    state = json.loads(newest_manifest(folder / "hmfp_seed1").read_text())
     assert result["timesteps"] == 4096
     assert state["curve"][: len(saved["curve"])] == saved["curve"]  # what was recorded before the kill is kept
     assert [p["timesteps"] for p in state["curve"]] == [1024, 2048, 3072, 4096]
@@ -824,21 +830,21 @@ def test_time_budgeted_run_resumes_after_a_kill_without_exceeding_its_budget(tmp
     options = [*TIMED, "--algos", "hmfp", "--time-budget", "0.2", "--hmfp-config", str(config), "--output", str(folder)]
     command = benchmark_command(*options)
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    checkpoint_state = folder / "hmfp_seed0" / "checkpoint" / "state.json"
+    run = folder / "hmfp_seed0"
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and not (
-        checkpoint_state.exists() and len(json.loads(checkpoint_state.read_text())["curve"]) >= 2
+        newest_manifest(run) is not None and len(json.loads(newest_manifest(run).read_text())["curve"]) >= 2
     ):
         time.sleep(0.2)
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
     assert not (folder / "hmfp_seed0" / "result.json").exists()
-    saved = json.loads(checkpoint_state.read_text())
+    saved = json.loads(newest_manifest(run).read_text())
     assert 0 < saved["train_seconds"] < 12.0
 
     subprocess.run(command, check=True, capture_output=True, timeout=300)
     result = json.loads((folder / "hmfp_seed0" / "result.json").read_text())
-    state = json.loads(checkpoint_state.read_text())
+    state = json.loads(newest_manifest(run).read_text())
     assert result["stopped_by"] == "time_budget" and result["timesteps"] < 1_000_000
     assert state["curve"][: len(saved["curve"])] == saved["curve"]  # the killed piece's evaluations are kept
     # The budget is summed over both pieces: the resumed piece trained only what was left of the 12 seconds.

@@ -10,7 +10,8 @@ import yaml
 
 from sb3_hmfp import checkpoints
 from sb3_hmfp.benchmark.__main__ import main as benchmark_main
-from sb3_hmfp.benchmark.runner import RunSpec, latest_checkpoint, run
+from sb3_hmfp.benchmark.report import read_csv
+from sb3_hmfp.benchmark.runner import RunSpec, run
 from sb3_hmfp.walker import train_walker
 
 TINY_RUN = [
@@ -65,18 +66,18 @@ def test_main_job_flushes_every_checkpoint_file_before_its_manifest(tmp_path, fs
     assert not list(output.glob("*.tmp*"))
 
 
-def test_benchmark_flushes_a_checkpoint_folder_before_swapping_it_in(tmp_path, fsynced):
+def test_benchmark_flushes_every_checkpoint_file_before_its_manifest(tmp_path, fsynced):
     # In this process (the benchmark command runs each run in a process of its own, out of the fixture's reach).
     run(RunSpec("hmfp", "Pendulum-v1", 0, 1024, eval_freq=512, eval_episodes=1, final_eval_episodes=1), tmp_path / "bench")
-    tmp = (tmp_path / "bench" / "hmfp_seed0" / "checkpoint.tmp").resolve()
-    # Each save flushes the folder's files (the model first), then the folder itself, before it is swapped in.
-    saves = [i for i, event in enumerate(fsynced) if event == f"fsync {tmp}/model.zip"]
-    assert len(saves) == 3  # checkpoints at 512 and 1024 steps, and the last one after training
-    for start, end in zip(saves, [*saves[1:], len(fsynced)]):
-        window = fsynced[start:end]
-        folder = max(i for i, event in enumerate(window) if event == f"fsync {tmp}")
-        for name in ("replay_buffer.pkl", "state.json"):
-            assert window.index(f"fsync {tmp}/{name}") < folder, name
+    folder = (tmp_path / "bench" / "hmfp_seed0" / "checkpoints").resolve()
+    for steps in (512, 1024):  # a checkpoint after each evaluation
+        manifest = events_index(fsynced, f"replace {folder / f'hmfp_{steps}_steps.json'}")
+        for name in (f"hmfp_{steps}_steps.zip", f"hmfp_replay_buffer_{steps}_steps.pkl"):
+            assert events_index(fsynced, f"fsync {folder / name}") < manifest, name
+    assert json.loads((folder / "hmfp_1024_steps.json").read_text())["files"] == [
+        "hmfp_1024_steps.zip",
+        "hmfp_replay_buffer_1024_steps.pkl",
+    ]
 
 
 def events_index(events: list[str], event: str) -> int:
@@ -96,41 +97,40 @@ def test_benchmark_resume_skips_a_damaged_checkpoint_with_one_line(finished_benc
     folder = tmp_path / "bench"
     shutil.copytree(finished_benchmark, folder)
     run = folder / "hmfp_seed0"
-    state = json.loads((run / "checkpoint" / "state.json").read_text())
-    # A checkpoint that a full disk (or a failing one) damaged, beside the complete one before it.
-    shutil.copytree(run / "checkpoint", run / "checkpoint.old")
-    name = {"model": "model.zip", "replay buffer": "replay_buffer.pkl"}[damage.split(" ", 1)[1]]
-    path = run / "checkpoint" / name
+    # The newest checkpoint, damaged after its manifest was written (a full or failing disk); the one before is kept.
+    name = {"model": "hmfp_1024_steps.zip", "replay buffer": "hmfp_replay_buffer_1024_steps.pkl"}[damage.split(" ", 1)[1]]
+    path = run / "checkpoints" / name
     if damage.startswith("missing"):
         path.unlink()
     else:
         path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
     capsys.readouterr()
-    assert latest_checkpoint(run) == run / "checkpoint.old"
+    steps, state = checkpoints.resume_point(run / "checkpoints", "hmfp")
+    assert steps == state["timesteps"] == 512
     lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("warning:")]
-    assert len(lines) == 1 and str(run / "checkpoint") in lines[0] and name in lines[0]
-    assert latest_checkpoint(run, verify=False) == run / "checkpoint"  # the report only reads state.json
+    assert len(lines) == 1 and name in lines[0]
+    assert checkpoints.newest_manifest(run / "checkpoints", "hmfp")["timesteps"] == 1024  # the report reads it alone
 
     if damage != "truncated model":
         return
     (run / "result.json").unlink()
     benchmark_main([*TINY_RUN, "--output", str(folder)])  # resumes from the good one and finishes
     result = json.loads((run / "result.json").read_text())
-    assert result["timesteps"] == state["timesteps"] == 1024
-    # The good checkpoint was put in place, before a save could drop it with .old; the damaged one is kept aside.
-    checkpoints.check_readable(run / "checkpoint" / "model.zip")
-    assert not (run / "checkpoint.old").exists() and (run / "checkpoint.damaged" / "model.zip").exists()
+    # From 512 steps (a checkpoint taken inside a rollout), the rollouts of 1024 steps go on to the budget.
+    assert result["timesteps"] >= 1024 and [point["timesteps"] for point in read_csv(run / "curve.csv")][0] == 512
+    checkpoints.check_readable(run / "checkpoints" / "hmfp_1024_steps.zip")  # saved again over the damaged one
 
 
 def test_benchmark_run_whose_checkpoints_all_fail_to_read_is_not_started_over(finished_benchmark, tmp_path):
-    from sb3_hmfp.benchmark.runner import trusted_checkpoint
-
-    run = tmp_path / "hmfp_seed0"
-    shutil.copytree(finished_benchmark / "hmfp_seed0", run)
-    (run / "checkpoint" / "model.zip").write_bytes(b"")
+    folder = tmp_path / "bench"
+    shutil.copytree(finished_benchmark, folder)
+    run_dir = folder / "hmfp_seed0"
+    (run_dir / "result.json").unlink()
+    for model in (run_dir / "checkpoints").glob("hmfp_*_steps.zip"):
+        model.write_bytes(b"")
     with pytest.raises(ValueError, match="none of its checkpoints reads back"):
-        trusted_checkpoint(run)
-    assert (run / "checkpoint" / "state.json").exists()  # nothing was overwritten
+        run(RunSpec("hmfp", "Pendulum-v1", 0, 1024, eval_freq=512, eval_episodes=1, final_eval_episodes=1), folder)
+    assert sorted(p.name for p in (run_dir / "checkpoints").glob("*.json")) == ["hmfp_1024_steps.json", "hmfp_512_steps.json"]
 
 
 def test_a_save_that_fails_midway_leaves_the_previous_file(tmp_path):
@@ -163,7 +163,7 @@ def test_benchmark_refuses_to_extend_results_that_came_without_their_checkpoint(
     folder = tmp_path / "bench"
     shutil.copytree(finished_benchmark, folder)
     run = folder / "hmfp_seed0"
-    shutil.rmtree(run / "checkpoint")
+    shutil.rmtree(run / "checkpoints")
     if recorded == "unfinished":
         (run / "result.json").unlink()
     curve, meta = (run / "curve.csv").read_text(), (folder / "meta.json").read_text()
@@ -212,7 +212,7 @@ def test_a_folder_of_another_protocol_is_refused_as_such_before_its_runs_are_loo
     # Its runs are not this command's to resume or extend: the refusal names the protocol, not their checkpoints.
     folder = tmp_path / "bench"
     shutil.copytree(finished_benchmark, folder)
-    shutil.rmtree(folder / "hmfp_seed0" / "checkpoint")
+    shutil.rmtree(folder / "hmfp_seed0" / "checkpoints")
     other = [*TINY_RUN, "--output", str(folder)]
     other[other.index("--eval-freq") + 1] = "256"
     with pytest.raises(SystemExit, match=r"holds a benchmark made by a different command \(eval_freq: 512 there, 256 here\)"):

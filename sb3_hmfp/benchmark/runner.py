@@ -3,18 +3,20 @@ One benchmark run (algorithm, env, seed) under the protocol of docs/guide/benchm
 
 The model, its envs and its hyperparameters come from rl-zoo's ``ExperimentManager`` (HMFP with
 ``hyperparams/hmfp.yml``, the others with the configs shipped in ``rl_zoo3``), exactly as
-``python -m sb3_hmfp.train`` would build them. This module adds the protocol: a separate deterministic
-evaluation env every ``eval_freq`` steps, a checkpoint at every evaluation, a copy of the model whose
-evaluation was the best so far (as rl-zoo's ``EvalCallback`` keeps ``best_model.zip``), and a final
-evaluation of both the last and the best model on fresh episodes.
+``python -m sb3_hmfp.train`` would build them. Evaluations and checkpoints are the main job's
+(``sb3_hmfp.callbacks``: SB3's ``EvalCallback`` and ``CheckpointCallback`` with manifests); this module adds the
+protocol: a separate deterministic evaluation env every ``eval_freq`` steps (and every ``eval_minutes`` of
+training), a checkpoint after every evaluation, the time and episode budgets, and a final evaluation of both the
+last and the best model on fresh episodes.
 
 Layout of a run folder::
 
-    <run>/checkpoint/model.zip, replay_buffer.pkl, <env>/vecnormalize.pkl, state.json   (latest checkpoint)
-    <run>/best/model.zip, <env>/vecnormalize.pkl, best.json                             (best evaluation so far)
-    <run>/progress.json                                                                 (for the progress display)
-    <run>/episodes.csv, curve.csv                              (the curves so far, at every checkpoint)
-    <run>/result.json                                                                   (once finished)
+    <run>/checkpoints/<algo>_<steps>_steps.zip, .json, replay buffer, statistics   (the newest two checkpoints)
+    <run>/best/best_model.zip, vecnormalize.pkl, best.json                         (best evaluation so far)
+    <run>/eval/evaluations.npz                                                     (EvalCallback's record)
+    <run>/progress.json                                                            (for the progress display)
+    <run>/episodes.csv, curve.csv                                  (the curves so far, at every checkpoint)
+    <run>/result.json                                                              (once finished)
 """
 
 import argparse
@@ -24,13 +26,20 @@ import json
 import os
 import pathlib
 import resource
-import shutil
 import time
 
 import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
 
-from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
-from sb3_hmfp.checkpoints import Checkpoint, fsync_path, newest_complete, write_json_atomically
+from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback, RunCheckpointCallback, RunEvalCallback, read_best
+from sb3_hmfp.checkpoints import (
+    complete_checkpoints,
+    load_checkpoint,
+    newest_manifest,
+    restore_folder,
+    resume_point,
+    write_json_atomically,
+)
 from sb3_hmfp.checks import UsageError
 from sb3_hmfp.config import evaluation_seed
 from sb3_hmfp.hmfp.hyperparameters import with_current_names
@@ -127,77 +136,6 @@ def peak_memory_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def latest_checkpoint(run_dir: pathlib.Path, verify: bool = True) -> pathlib.Path | None:
-    """
-    The run's newest complete checkpoint folder: ``checkpoint``, or ``checkpoint.old`` where a kill during a save
-    left the previous one there. A folder is complete when its ``state.json`` (written last) is there and, with
-    ``verify``, its files read back; one that does not is skipped with a one-line warning naming it.
-
-    :param verify: read the model, replay buffer and statistics back (to resume from them); without it, only
-        ``state.json`` is looked for (to report on the run)
-    """
-    candidates = []
-    for name in ("checkpoint", "checkpoint.old"):
-        folder = run_dir / name
-        try:  # the files its save wrote (a checkpoint from before that was recorded: the ones there)
-            files = json.loads((folder / "state.json").read_text()).get("files")
-        except (OSError, ValueError):
-            files = None
-        if files is None:
-            pickles = [p for p in (folder / "replay_buffer.pkl", *folder.glob("*/vecnormalize.pkl")) if p.exists()]
-        else:
-            pickles = [folder / file for file in files if file.endswith(".pkl")]
-        candidates.append(Checkpoint(folder, folder / "state.json", folder / "model.zip", tuple(pickles)))
-    newest = newest_complete(candidates, verify=verify)
-    return None if newest is None else newest[0].name
-
-
-def has_checkpoint(run_dir: pathlib.Path) -> bool:
-    """Whether the run has a checkpoint with its marker written (``checkpoint`` or ``checkpoint.old``), read or not."""
-    return any((run_dir / name / "state.json").exists() for name in ("checkpoint", "checkpoint.old"))
-
-
-def trusted_checkpoint(run_dir: pathlib.Path) -> pathlib.Path | None:
-    """
-    The checkpoint to resume ``run_dir`` from, as ``run_dir / "checkpoint"``: where only ``checkpoint.old`` reads
-    back, it is put in place and the damaged one kept aside as ``checkpoint.damaged`` (so that the next save, which
-    drops ``.old``, cannot drop the good one).
-
-    :raises ValueError: when the run has checkpoints but none reads back (starting it again from 0 would overwrite
-        them)
-    """
-    checkpoint = latest_checkpoint(run_dir)
-    if checkpoint is None:
-        if has_checkpoint(run_dir):
-            raise ValueError(
-                f"{run_dir}: none of its checkpoints reads back (see the warnings above); move the folder away "
-                "to run it again from the start"
-            )
-        return None
-    if checkpoint.name == "checkpoint.old":
-        damaged = run_dir / "checkpoint.damaged"
-        shutil.rmtree(damaged, ignore_errors=True)
-        if (run_dir / "checkpoint").exists():
-            (run_dir / "checkpoint").rename(damaged)
-        checkpoint.rename(run_dir / "checkpoint")
-        print(f"warning: resuming {run_dir} from its previous checkpoint; the damaged one is kept in {damaged}", flush=True)
-    return run_dir / "checkpoint"
-
-
-def replace_folder(tmp: pathlib.Path, current: pathlib.Path) -> None:
-    """
-    Swap ``tmp`` in as ``current``, once every file in it is on disk; a kill midway leaves ``current.old``, which
-    ``restore_folders`` puts back.
-    """
-    fsync_path(tmp)
-    old = current.with_name(current.name + ".old")
-    if current.exists():
-        shutil.rmtree(old, ignore_errors=True)
-        current.rename(old)
-    tmp.rename(current)
-    shutil.rmtree(old, ignore_errors=True)
-
-
 def run_hyperparams(spec: RunSpec) -> dict | None:
     """
     The config entry a run trains with, as its yml file holds it now: the env's entry, else the file's ``default``
@@ -272,46 +210,10 @@ def check_resumable(folder: pathlib.Path, specs: list) -> None:
         )
 
 
-def restore_folders(run_dir: pathlib.Path) -> None:
-    """Undo a swap that a kill interrupted (the complete previous folder is in ``.old``)."""
-    for name in ("checkpoint", "best"):
-        current, old = run_dir / name, run_dir / (name + ".old")
-        if not current.exists() and old.exists():
-            old.rename(current)
-
-
 def read_result(run_dir: pathlib.Path) -> dict | None:
     """What the run's ``result.json`` holds (None: the run has not finished)."""
     path = run_dir / "result.json"
     return json.loads(path.read_text()) if path.exists() else None
-
-
-def read_best(run_dir: pathlib.Path) -> dict | None:
-    """What ``best/`` holds: the timesteps and evaluation return of its model (None: nothing)."""
-    path = run_dir / "best" / "best.json"
-    return json.loads(path.read_text()) if path.exists() else None
-
-
-def sync_best(run_dir: pathlib.Path, state: dict, checkpoint_timesteps: int) -> None:
-    """
-    Make ``best/`` hold the model that ``state["best"]`` names, copied (without the replay buffer) from the
-    checkpoint, which holds it when it was saved at that evaluation. Called after every checkpoint and on
-    resume, so that a kill between the checkpoint and the copy is mended. A checkpoint from before the best
-    model was kept has no ``"best"``: its own model (the last evaluation) becomes the best so far.
-
-    :param checkpoint_timesteps: the timesteps of the model in ``run_dir / "checkpoint"``
-    """
-    if state.get("best") is None and state["curve"]:
-        last = state["curve"][-1]
-        state["best"] = {"timesteps": int(last["timesteps"]), "mean_return": last["mean_return"]}
-    best = state.get("best")
-    if best is None or read_best(run_dir) == best or best["timesteps"] != checkpoint_timesteps:
-        return
-    tmp = run_dir / "best.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    shutil.copytree(run_dir / "checkpoint", tmp, ignore=shutil.ignore_patterns("replay_buffer.pkl", "state.json"))
-    write_json_atomically(tmp / "best.json", best)
-    replace_folder(tmp, run_dir / "best")
 
 
 def out_of_time(train_seconds: float, spec: RunSpec) -> bool:
@@ -337,13 +239,17 @@ def stop_reason(timesteps: int, episodes: int, train_seconds: float, spec: RunSp
     return "n_timesteps"
 
 
-def read_state(run_dir: pathlib.Path, checkpoint: pathlib.Path | None = None) -> dict | None:
-    """The state that the run's checkpoint holds (``checkpoint``, or the newest one found; None: no checkpoint)."""
-    checkpoint = checkpoint or latest_checkpoint(run_dir, verify=False)
-    return None if checkpoint is None else json.loads((checkpoint / "state.json").read_text())
+def read_state(run_dir: pathlib.Path) -> dict | None:
+    """The state that the run's newest checkpoint holds, its files not read back (None: no checkpoint)."""
+    return newest_manifest(run_dir / "checkpoints", run_dir.name.rsplit("_seed", 1)[0])
 
 
-def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path | None, entry_name: str | None, entries: dict):
+def has_checkpoint(run_dir: pathlib.Path) -> bool:
+    """Whether the run has a checkpoint with its manifest written, read back or not."""
+    return bool(complete_checkpoints(run_dir / "checkpoints", run_dir.name.rsplit("_seed", 1)[0]))
+
+
+def _experiment(spec: RunSpec, run_dir: pathlib.Path, entry_name: str | None, entries: dict):
     from sb3_hmfp.config import DEFAULT_HYPERPARAMS
     from sb3_hmfp.zoo.experiment import experiment_manager
 
@@ -361,7 +267,6 @@ def _experiment(spec: RunSpec, run_dir: pathlib.Path, checkpoint: pathlib.Path |
         n_timesteps=spec.n_timesteps,
         seed=spec.seed,
         config=config,
-        trained_agent=str(checkpoint / "model.zip") if checkpoint else "",
         device="cpu",
     )
 
@@ -396,9 +301,11 @@ def run(spec: RunSpec, folder: str | pathlib.Path, parent_pid: int | None = None
 
 class BenchmarkRun:
     """
-    One run under the protocol, set up from its checkpoint when it has one: the model and envs from rl-zoo's
-    ``ExperimentManager``, the state its checkpoints hold (training seconds, evaluation curve, training episodes,
-    best evaluation, config entry), and what it does: evaluate, checkpoint, report progress, finish.
+    One run under the protocol, set up from its newest complete checkpoint when it has one: the model and envs from
+    rl-zoo's ``ExperimentManager``, the state its checkpoints' manifests hold (training seconds, evaluation curve,
+    training episodes, config entry), SB3's callbacks that evaluate (:class:`~sb3_hmfp.callbacks.RunEvalCallback`)
+    and checkpoint after each evaluation (:class:`~sb3_hmfp.callbacks.RunCheckpointCallback`), and the end of the
+    run: its final evaluations and ``result.json``.
 
     :param spec: the run
     :param run_dir: its folder
@@ -410,25 +317,35 @@ class BenchmarkRun:
         from sb3_hmfp.zoo.experiment import setup
 
         self.spec, self.run_dir, self.parent_pid, self.started = spec, run_dir, parent_pid, started
-        restore_folders(run_dir)
-        self.checkpoint = trusted_checkpoint(run_dir)
+        checkpoints = run_dir / "checkpoints"
+        restore_folder(run_dir / "best")
+        previous = resume_point(checkpoints, spec.algo)
+        if previous is None and has_checkpoint(run_dir):
+            raise ValueError(
+                f"{run_dir}: none of its checkpoints reads back (see the warnings above); move the folder away "
+                "to run it again from the start"
+            )
         entry_name, entries = config_entry(spec)
-        self.state = (read_state(run_dir, self.checkpoint) if self.checkpoint else None) or {
-            "train_seconds": 0.0,
-            "curve": [],
-            "episodes": [],
-            # A resumed run keeps what it started with (None: not recorded then).
-            "hyperparams": recorded_entry(entry_name, entries),
-            "config_entry": entry_name,
-        }
+        self.state = (
+            previous[1]
+            if previous
+            else {
+                "train_seconds": 0.0,
+                "curve": [],
+                "episodes": [],
+                "hyperparams": recorded_entry(entry_name, entries),
+                "config_entry": entry_name,
+            }
+        )
         # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the processes that
-        # ran it: what a user waits for. Time after the last checkpoint of a killed process is not counted. A run
-        # resumed from a checkpoint made before wall-clock was recorded has none (None), not a partial figure.
-        self.wall_before = self.state.get("wall_seconds", 0.0 if self.checkpoint is None else None)
-        if self.checkpoint is not None:
-            sync_best(run_dir, self.state, self.state["timesteps"])
-        self.experiment = _experiment(spec, run_dir, self.checkpoint, entry_name, entries)
+        # ran it: what a user waits for. Time after the last checkpoint of a killed process is not counted.
+        # A run resumed from a checkpoint made before wall-clock was recorded has none (None), not a partial figure.
+        self.wall_before = self.state.get("wall_seconds", 0.0 if previous is None else None)
+        self.experiment = _experiment(spec, run_dir, entry_name, entries)
         self.model = setup(self.experiment)
+        self.resumed = previous is not None
+        if previous is not None:
+            self.model = load_checkpoint(self.model, checkpoints, previous[0], spec.algo)
         # One set of evaluation envs for the periodic and the final evaluations, whose episodes follow on from each
         # other.
         n_eval_envs = min(spec.eval_envs, max(spec.eval_episodes, spec.final_eval_episodes))
@@ -436,6 +353,22 @@ class BenchmarkRun:
         self.eval_env.seed(evaluation_seed(spec.seed, 10_000))
         self.metrics = EpisodeMetricsCallback(velocity=VELOCITY.get(spec.env_id))
         self.metrics.episodes = self.state["episodes"]
+        self.evaluation = RunEvalCallback(
+            self.eval_env,
+            spec.eval_episodes,
+            spec.eval_freq,
+            best_model_save_path=run_dir / "best",
+            log_path=run_dir / "eval",
+            eval_seconds=spec.eval_minutes * 60 if spec.eval_minutes else None,
+            time_budget=spec.time_budget * 60 if spec.time_budget is not None else None,
+            train_seconds=self.state["train_seconds"],
+            after_evaluation=self.record_evaluation,
+        )
+        if previous is not None:
+            self.evaluation.restore(previous[0])
+        self.checkpoint = RunCheckpointCallback(
+            0, str(checkpoints), state=self.checkpoint_state, keep=2, name_prefix=spec.algo
+        )
         self.clock = {"start": time.monotonic(), "steps_at_start": int(self.model.num_timesteps)}
 
     def wall_seconds(self) -> float | None:
@@ -444,14 +377,35 @@ class BenchmarkRun:
     def episodes_left(self) -> bool:
         return self.spec.max_episodes is None or len(self.state["episodes"]) < self.spec.max_episodes
 
-    def evaluate(self, n_episodes: int, agent=None, env=None) -> tuple[float, float, list[float]]:
-        """Mean, std and returns of ``n_episodes`` deterministic episodes (of the model on its evaluation envs)."""
-        from stable_baselines3.common import evaluation
-        from stable_baselines3.common.vec_env import sync_envs_normalization
+    def checkpoint_state(self) -> dict:
+        """What each checkpoint's manifest holds besides its files: the run's state."""
+        self.state["train_seconds"] = round(self.evaluation.train_seconds(), 2)
+        self.state["wall_seconds"] = self.wall_seconds()
+        return self.state
 
-        if agent is None:
-            agent, env = self.model, self.eval_env
-            sync_envs_normalization(self.model.get_env(), self.eval_env)
+    def record_evaluation(self, evaluation: RunEvalCallback) -> bool:
+        """A periodic evaluation, recorded in the curve by the checkpoint saved after it."""
+        self.state["curve"].append(
+            {
+                "timesteps": int(self.model.num_timesteps),
+                "train_seconds": round(evaluation.train_seconds(), 2),
+                "wall_seconds": self.wall_seconds(),
+                "mean_return": evaluation.last_mean_reward,
+                "std_return": evaluation.last_std,
+            }
+        )
+        self.save_checkpoint()
+        self.progress("running")
+        return True
+
+    def save_checkpoint(self) -> None:
+        self.checkpoint.save()
+        write_curves(self.run_dir, self.state)
+
+    def evaluate(self, n_episodes: int, agent, env) -> tuple[float, float, list[float]]:
+        """Mean, std and returns of ``n_episodes`` deterministic episodes of ``agent`` on ``env``."""
+        from stable_baselines3.common import evaluation
+
         returns, _ = evaluation.evaluate_policy(
             agent, env, n_eval_episodes=n_episodes, deterministic=True, return_episode_rewards=True
         )
@@ -462,58 +416,17 @@ class BenchmarkRun:
         from sb3_hmfp.pretrained import frozen_statistics
 
         folder = self.run_dir / "best"
-        if self.state.get("best") is None or read_best(self.run_dir) != self.state["best"]:
+        if read_best(folder) is None:
             return None
-        agent = type(self.model).load(folder / "model.zip", device="cpu")
+        agent = type(self.model).load(folder / "best_model.zip", device="cpu")
         env = self.experiment.create_envs(min(self.spec.eval_envs, n_episodes), eval_env=True, no_log=True)
-        statistics = folder / self.spec.env_id / "vecnormalize.pkl"
-        if statistics.exists():
-            env = frozen_statistics(statistics, env)
+        if (folder / "vecnormalize.pkl").exists():
+            env = frozen_statistics(folder / "vecnormalize.pkl", env)
         env.seed(evaluation_seed(self.spec.seed, 20_000))
         try:
             return self.evaluate(n_episodes, agent, env)
         finally:
             env.close()
-
-    def save_checkpoint(self) -> None:
-        """Save model, replay buffer, statistics and state into a new folder, then swap it in (a kill keeps one)."""
-        model, run_dir = self.model, self.run_dir
-        tmp = run_dir / "checkpoint.tmp"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir()
-        model.save(tmp / "model.zip")
-        if hasattr(model, "save_replay_buffer"):
-            model.save_replay_buffer(tmp / "replay_buffer.pkl")
-        vec_normalize = model.get_vec_normalize_env()
-        if vec_normalize is not None:
-            (tmp / self.spec.env_id).mkdir()
-            vec_normalize.save(str(tmp / self.spec.env_id / "vecnormalize.pkl"))
-        self.state["wall_seconds"] = self.wall_seconds()
-        files = sorted(str(path.relative_to(tmp)) for path in tmp.rglob("*") if path.is_file())
-        write_json_atomically(tmp / "state.json", dict(self.state, timesteps=int(model.num_timesteps), files=files))
-        replace_folder(tmp, run_dir / "checkpoint")
-        write_curves(run_dir, self.state)
-        sync_best(run_dir, self.state, int(model.num_timesteps))
-
-    def evaluate_and_checkpoint(self) -> None:
-        """A periodic evaluation, recorded in the curve (and as the best so far) by the checkpoint saved after it."""
-        mean, std, _ = self.evaluate(self.spec.eval_episodes)
-        best = self.state.get("best")
-        timesteps = int(self.model.num_timesteps)
-        if best is None or mean > best["mean_return"]:
-            # Recorded in the checkpoint saved below, and copied from it into best/ (sync_best).
-            self.state["best"] = {"timesteps": timesteps, "mean_return": mean}
-        self.state["curve"].append(
-            {
-                "timesteps": timesteps,
-                "train_seconds": round(self.state["train_seconds"], 2),
-                "wall_seconds": self.wall_seconds(),
-                "mean_return": mean,
-                "std_return": std,
-            }
-        )
-        self.save_checkpoint()
-        self.progress("running")
 
     def progress(self, status: str) -> None:
         """Write ``progress.json``, which the benchmark's progress display reads."""
@@ -529,7 +442,7 @@ class BenchmarkRun:
                 "n_timesteps": self.spec.n_timesteps,
                 "episodes": len(self.state["episodes"]),
                 "max_episodes": self.spec.max_episodes,
-                "train_seconds": round(self.state["train_seconds"], 2),
+                "train_seconds": round(self.evaluation.train_seconds(), 2),
                 "time_budget": self.spec.time_budget,
                 "last_eval": None if last is None else last["mean_return"],
                 "steps_per_second": trained / seconds if seconds > 0 and trained > 0 else None,
@@ -538,24 +451,28 @@ class BenchmarkRun:
 
     def train(self) -> None:
         """Train what is left of the run's budgets, evaluating and checkpointing on the protocol's schedule."""
-        from stable_baselines3.common.callbacks import CallbackList
-
         self.progress("running")
         remaining = self.spec.n_timesteps - self.model.num_timesteps
-        if remaining > 0 and self.episodes_left() and not out_of_time(self.state["train_seconds"], self.spec):
+        if remaining > 0 and self.episodes_left() and not self.evaluation.out_of_time():
             self.model.learn(
                 remaining,
-                callback=CallbackList([self.metrics, protocol_callback(self), *self.experiment.callbacks]),
-                reset_num_timesteps=self.checkpoint is None,
+                callback=[self.metrics, self.evaluation, self.checkpoint, BudgetCallback(self), *self.experiment.callbacks],
+                reset_num_timesteps=not self.resumed,
                 log_interval=1000,
             )
+        else:
+            self.checkpoint.init_callback(self.model)
         self.save_checkpoint()
 
     def finish(self) -> dict:
         """The final evaluations of the last and the best model, written with the run's figures to ``result.json``."""
+        from stable_baselines3.common.vec_env import sync_envs_normalization
+
         spec, state, model = self.spec, self.state, self.model
-        mean, std, returns = self.evaluate(spec.final_eval_episodes)
+        sync_envs_normalization(model.get_env(), self.eval_env)
+        mean, std, returns = self.evaluate(spec.final_eval_episodes, model, self.eval_env)
         best_final = self.evaluate_best(spec.final_eval_episodes)
+        best = read_best(self.run_dir / "best")
         reached = [point for point in state["curve"] if spec.threshold is not None and point["mean_return"] >= spec.threshold]
         timesteps = int(model.num_timesteps)
         result = {
@@ -569,8 +486,8 @@ class BenchmarkRun:
             "final_returns": returns,
             "episodes": len(state["episodes"]),
             # The model of the best periodic evaluation (selected on eval_episodes), re-evaluated on fresh episodes.
-            "best_eval_timesteps": state["best"]["timesteps"] if state.get("best") else None,
-            "best_eval_return": state["best"]["mean_return"] if state.get("best") else None,
+            "best_eval_timesteps": best["timesteps"] if best else None,
+            "best_eval_return": best["mean_return"] if best else None,
             "best_mean_return": best_final[0] if best_final else None,
             "best_std_return": best_final[1] if best_final else None,
             "best_returns": best_final[2] if best_final else None,
@@ -597,48 +514,21 @@ class BenchmarkRun:
         self.eval_env.close()
 
 
-def protocol_callback(run: BenchmarkRun):
+class BudgetCallback(BaseCallback):
     """
-    The callback that evaluates and checkpoints ``run`` every ``eval_freq`` env steps and every ``eval_minutes`` of
-    training, and stops it when the time budget is used up (after a last evaluation) or its episodes are. Training
-    time excludes evaluations and checkpoints.
+    Ends ``run``'s training when its episode budget is used up, and its process as soon as the benchmark process
+    that started it is gone.
     """
-    from stable_baselines3.common.callbacks import BaseCallback
 
-    spec, state = run.spec, run.state
+    def __init__(self, run: BenchmarkRun) -> None:
+        super().__init__()
+        self.run = run
 
-    class ProtocolCallback(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.next_eval = (run.model.num_timesteps // spec.eval_freq + 1) * spec.eval_freq
-            self.eval_seconds = None if not spec.eval_minutes else spec.eval_minutes * 60
-            self.next_eval_seconds = (
-                float("inf")
-                if self.eval_seconds is None
-                else (state["train_seconds"] // self.eval_seconds + 1) * self.eval_seconds
-            )
-            self.segment_start = time.monotonic()
-
-        def _on_step(self) -> bool:
-            if run.parent_pid is not None and os.getppid() != run.parent_pid:
-                # The benchmark process that started this run was killed: stop now, as it would have had us
-                # stop, rather than go on as an orphan (a restarted benchmark would run this run twice). Given by
-                # the benchmark process rather than read here: a benchmark killed while this process started
-                # would otherwise leave an orphan whose parent is already init, which nothing stops.
-                os._exit(1)
-            trained = state["train_seconds"] + time.monotonic() - self.segment_start
-            no_time_left = out_of_time(trained, spec)
-            if self.num_timesteps >= self.next_eval or trained >= self.next_eval_seconds or no_time_left:
-                state["train_seconds"] = trained
-                run.evaluate_and_checkpoint()
-                while self.next_eval <= self.num_timesteps:
-                    self.next_eval += spec.eval_freq
-                while self.next_eval_seconds <= trained:
-                    self.next_eval_seconds += self.eval_seconds
-                self.segment_start = time.monotonic()
-            return run.episodes_left() and not no_time_left
-
-        def _on_training_end(self) -> None:
-            state["train_seconds"] += time.monotonic() - self.segment_start
-
-    return ProtocolCallback()
+    def _on_step(self) -> bool:
+        if self.run.parent_pid is not None and os.getppid() != self.run.parent_pid:
+            # The benchmark process that started this run was killed: stop now, as it would have had us stop,
+            # rather than go on as an orphan (a restarted benchmark would run this run twice). Given by the
+            # benchmark process rather than read here: a benchmark killed while this process started would
+            # otherwise leave an orphan whose parent is already init, which nothing stops.
+            os._exit(1)
+        return self.run.episodes_left()
