@@ -208,6 +208,7 @@ def test_best_model_is_evaluated_with_its_own_normalisation(tmp_path):
 
 
 def test_evaluations_step_several_envs_together_and_measure_every_episode(tmp_path, monkeypatch):
+    import stable_baselines3.common.callbacks as sb3_callbacks
     import stable_baselines3.common.evaluation as evaluation
 
     from sb3_hmfp.benchmark.runner import run
@@ -221,6 +222,7 @@ def test_evaluations_step_several_envs_together_and_measure_every_episode(tmp_pa
         return real(model, env, n_eval_episodes=n_eval_episodes, **kwargs)
 
     monkeypatch.setattr(evaluation, "evaluate_policy", recording)
+    monkeypatch.setattr(sb3_callbacks, "evaluate_policy", recording)  # EvalCallback's, for the periodic ones
     folder = tmp_path / "pendulum"
     # Periodic evaluations of 2 episodes at 512 and 1024 steps, then the last and the best model over 5 each;
     # run in this process (the benchmark command runs each in a process of its own), so that the calls are seen.
