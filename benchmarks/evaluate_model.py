@@ -4,7 +4,7 @@ not finish (its final evaluation comes only at the end of a run's budget) and fo
 another env::
 
     python benchmarks/evaluate_model.py --env BipedalWalkerHardcore-v3 --episodes 100 \\
-        --model RUN/best/model.zip --stats RUN/best/BipedalWalkerHardcore-v3/vecnormalize.pkl --output eval.json
+        --model RUN/best/best_model.zip --stats RUN/best/vecnormalize.pkl --output eval.json
 
 Without ``--model`` and ``--stats`` it evaluates the shipped walker (``sb3_hmfp/data/walker``).
 """

@@ -125,7 +125,7 @@ def write_curves(run_dir: pathlib.Path, state: dict) -> None:
     of its process, to be resumed later) can be committed and reported without its git-ignored checkpoint.
 
     :param run_dir: the run's folder
-    :param state: the run's state, as its checkpoint's ``state.json`` holds it
+    :param state: the run's state, as its checkpoints' manifests hold it
     """
     _write_csv(run_dir / "curve.csv", state["curve"])
     _write_csv(run_dir / "episodes.csv", state["episodes"])
