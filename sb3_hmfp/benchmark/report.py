@@ -228,28 +228,9 @@ def markdown_table(summary: dict) -> str:
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for algo, row in summary["algos"].items():
-        final = (
-            f"{_fmt(row.get('final_iqm'))} [{_fmt(row.get('final_ci_low'))}, {_fmt(row.get('final_ci_high'))}]"
-            if "final_iqm" in row
-            else "—"
-        )
+        final, matched, best = (_row_interval(row, name) for name in ("final", "matched", "best_eval"))
         mean = f"{_fmt(row.get('final_mean'))} ± {_fmt(row.get('final_std'))}" if "final_mean" in row else "—"
-        matched = (
-            f"{_fmt(row.get('matched_iqm'))} [{_fmt(row.get('matched_ci_low'))}, {_fmt(row.get('matched_ci_high'))}]"
-            if "matched_iqm" in row
-            else "—"
-        )
-        best = (
-            f"{_fmt(row.get('best_eval_iqm'))} [{_fmt(row.get('best_eval_ci_low'))}, {_fmt(row.get('best_eval_ci_high'))}]"
-            if "best_eval_iqm" in row
-            else "—"
-        )
-        best_model = (
-            f"{_fmt(row.get('best_model_iqm'))} [{_fmt(row.get('best_model_ci_low'))}, "
-            f"{_fmt(row.get('best_model_ci_high'))}] ({row['best_model_runs']})"
-            if "best_model_iqm" in row
-            else "—"
-        )
+        best_model = _row_interval(row, "best_model") + (f" ({row['best_model_runs']})" if "best_model_iqm" in row else "")
         seconds = row.get("threshold_median_seconds")
         minutes = _fmt(None if seconds is None else seconds / 60)
         hit = (
@@ -271,6 +252,13 @@ def markdown_table(summary: dict) -> str:
             + ", ".join(f"{name} = {ratio:.2f}" for name, ratio in ratios.items())
         )
     return "\n".join(lines)
+
+
+def _row_interval(row: dict, name: str) -> str:
+    """``row``'s ``<name>_iqm [<name>_ci_low, <name>_ci_high]`` ("—": not measured)."""
+    if f"{name}_iqm" not in row:
+        return "—"
+    return f"{_fmt(row[f'{name}_iqm'])} [{_fmt(row.get(f'{name}_ci_low'))}, {_fmt(row.get(f'{name}_ci_high'))}]"
 
 
 def _interval(cell: dict | None) -> str:
