@@ -1,6 +1,6 @@
 """
-The run protocol's files, shared by the main job (``sb3_hmfp.walker``) and the benchmark runner
-(``sb3_hmfp.benchmark.runner``): how a checkpoint is made durable, how it is marked complete, and how a resume
+The run protocol's files, those of every :class:`sb3_hmfp.run.Run` (the main job's and the benchmark's): how a
+checkpoint is made durable, how it is marked complete, and how a resume
 tells a checkpoint it can trust from one that a kill (or a full disk) cut short.
 
 - A checkpoint is what SB3's ``CheckpointCallback`` saves (``<prefix>_<steps>_steps.zip``, its replay buffer and

@@ -7,36 +7,46 @@ Writes ``<output>/<name>.zip`` (the model; ``<name>`` is ``hmfp_<env>`` unless `
 ``<output>/vecnormalize.pkl`` (observation statistics), ``<output>/checkpoints/`` (model, replay buffer and
 statistics every ``--save-freq`` steps; ``--resume`` continues from the newest complete one), ``<output>/eval/``
 (``EvalCallback``'s ``evaluations.npz``), ``<output>/best/`` (the best-evaluated model with its statistics),
-TensorBoard logs in ``<output>/tb`` and rl-zoo's log folder ``<output>/zoo`` (monitor files, the entry as read).
-The model and envs are built from the config entry by rl-zoo's ``ExperimentManager``, as ``train`` and the benchmark
-build theirs.
+TensorBoard logs in ``<output>/tb``, rl-zoo's log folder ``<output>/zoo`` (monitor files, the entry as read) and
+the run's ``result.json``, ``curve.csv`` and ``episodes.csv``. The run is a :class:`sb3_hmfp.run.Run`, as each of
+the benchmark's is: its model and envs built from the config entry by rl-zoo's ``ExperimentManager``, evaluated and
+checkpointed by SB3's callbacks.
 """
 
 import argparse
+import dataclasses
 import json
 import pathlib
 import shutil
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.evaluation import evaluate_policy
-from stable_baselines3.common.vec_env import sync_envs_normalization
 
-from sb3_hmfp.callbacks import RunCheckpointCallback, RunEvalCallback
 from sb3_hmfp.checkpoints import (
     checkpoint_steps,
     complete_checkpoints,
-    load_checkpoint,
     restore_folder,
     resume_point,
     save_durably,
     write_json_atomically,
 )
 from sb3_hmfp.checks import UsageError, check_env, check_positive
-from sb3_hmfp.config import DEFAULT_HYPERPARAMS, evaluation_seed, load_entry, normalize_kwargs
-from sb3_hmfp.zoo.experiment import experiment_manager, setup
+from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs
+from sb3_hmfp.run import Run, RunSpec
 
-RUN_FILES = ("checkpoints", "eval", "best", "tb", "zoo", "summary.json", "vecnormalize.pkl")
+RUN_FILES = (
+    "checkpoints",
+    "eval",
+    "best",
+    "tb",
+    "zoo",
+    "summary.json",
+    "vecnormalize.pkl",
+    "result.json",
+    "curve.csv",
+    "episodes.csv",
+    "progress.json",
+)
 
 
 def held_run_files(output: pathlib.Path, models_only: bool = False) -> list[str]:
@@ -143,7 +153,6 @@ def train_walker(
     if finished is not None:  # resuming a finished run changes nothing: its model and summary stay as they are
         print(f"{output} is finished ({finished['timesteps']} steps of {n_timesteps}): nothing to resume")
         return finished
-    n_envs = int(entry.get("n_envs", 1))
     restore_folder(output / "best")
     previous = resume_point(checkpoints, "hmfp", normalize_kwargs(entry) is not None) if resume else None
     if resume and previous is None and held_run_files(output):
@@ -161,76 +170,47 @@ def train_walker(
         print(f"No complete checkpoint in {checkpoints}: starting afresh")
         prepare_output(output, resume=False, overwrite=True)
 
-    # The model and its envs as rl-zoo builds them from the entry (as the benchmark and ``train`` do).
-    run_args = dict(env=env_id, n_timesteps=n_timesteps, seed=seed, hyperparams=str(hyperparams), resume=resume)
-    experiment = experiment_manager(
-        argparse.Namespace(**run_args),
-        "hmfp",
-        env_id,
-        output / "zoo",
-        n_timesteps=n_timesteps,
-        seed=seed,
-        config=hyperparams,
-        tensorboard_log=str(output / "tb"),
-        verbose=verbose,
-    )
-    model = setup(experiment)
-    env = model.get_env()
-    eval_env = experiment.create_envs(min(eval_envs, max(eval_episodes, final_eval_episodes)), eval_env=True)
-    eval_env.seed(evaluation_seed(seed, 1000))
-    if previous is not None:
-        model = load_checkpoint(model, checkpoints, previous[0])
-        env = model.get_env()
-        print(f"Resuming from {checkpoints / f'hmfp_{previous[0]}_steps.zip'} ({previous[0]} steps)")
-
-    # The evaluation comes before the checkpoint of the same step: a kill between the two then resumes from the
-    # checkpoint before, and makes that evaluation again, where the other order would skip it for good.
-    evaluation = RunEvalCallback(
-        eval_env,
-        eval_episodes,
-        eval_freq,
-        best_model_save_path=output / "best",
-        log_path=output / "eval",
-        train_seconds=previous[1]["train_seconds"] if previous else 0.0,
-    )
-    checkpoint = RunCheckpointCallback(
-        max(save_freq // n_envs, 1),
-        str(checkpoints),
-        state=lambda: {"train_seconds": evaluation.train_seconds()},
+    # One run as the benchmark's are: the model and envs from rl-zoo's ExperimentManager, SB3's evaluation and
+    # checkpoint callbacks, resumed from the newest complete checkpoint.
+    spec = RunSpec("hmfp", env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, config=str(hyperparams))
+    run = Run(
+        dataclasses.replace(spec, eval_envs=eval_envs),
+        output,
+        save_freq=save_freq,
         keep=keep_checkpoints,
+        eval_seed=1000,
+        tensorboard_log=str(output / "tb"),
+        progress_bar=progress_bar,
+        verbose=verbose,
+        device="auto",
     )
-    callbacks = [evaluation, checkpoint, *experiment.callbacks]  # the entry's own callbacks after the run's
-    if previous is not None:
-        evaluation.restore(previous[0])
-    remaining = max(n_timesteps - model.num_timesteps, 0)
-    model.learn(remaining, callback=callbacks, progress_bar=progress_bar, reset_num_timesteps=previous is None)
-    train_seconds = evaluation.train_seconds()
-
-    output.mkdir(parents=True, exist_ok=True)
-    model_path = output / f"{name or model_name(env_id)}.zip"
-    save_durably(model.save, model_path)
-    vec_normalize = model.get_vec_normalize_env()  # under the entry's frame stack, if it has one
-    if vec_normalize is not None:
-        save_durably(lambda path: vec_normalize.save(str(path)), output / "vecnormalize.pkl")
-    sync_envs_normalization(env, eval_env)
-    mean, std = evaluate_policy(model, eval_env, n_eval_episodes=final_eval_episodes, deterministic=True)
+    try:
+        run.train()
+        model = run.model
+        model_path = output / f"{name or model_name(env_id)}.zip"
+        save_durably(model.save, model_path)
+        vec_normalize = model.get_vec_normalize_env()  # under the entry's frame stack, if it has one
+        if vec_normalize is not None:
+            save_durably(lambda path: vec_normalize.save(str(path)), output / "vecnormalize.pkl")
+        result = run.finish(evaluate_best=False)
+    finally:
+        run.close()
     summary = {
         "env_id": env_id,
-        "timesteps": int(model.num_timesteps),
-        "train_seconds": round(train_seconds, 1),
+        "timesteps": result["timesteps"],
+        "train_seconds": round(result["train_seconds"], 1),
         "final_eval_episodes": final_eval_episodes,
-        "mean_return": float(mean),
-        "std_return": float(std),
+        "mean_return": result["final_mean_return"],
+        "std_return": result["final_std_return"],
         "seed": seed,
         "model": model_path.name,
     }
     write_json_atomically(output / "summary.json", summary)
     print(
-        f"{env_id}: mean return {mean:.1f} +/- {std:.1f} over {final_eval_episodes} episodes "
-        f"after {model.num_timesteps} steps ({train_seconds:.0f} s); model saved to {model_path}"
+        f"{env_id}: mean return {summary['mean_return']:.1f} +/- {summary['std_return']:.1f} over "
+        f"{final_eval_episodes} episodes after {summary['timesteps']} steps ({summary['train_seconds']:.0f} s); "
+        f"model saved to {model_path}"
     )
-    env.close()
-    eval_env.close()
     return summary
 
 

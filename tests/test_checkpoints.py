@@ -11,7 +11,8 @@ import yaml
 from sb3_hmfp import checkpoints
 from sb3_hmfp.benchmark.__main__ import main as benchmark_main
 from sb3_hmfp.benchmark.report import read_csv
-from sb3_hmfp.benchmark.runner import RunSpec, run
+from sb3_hmfp.benchmark.runner import run
+from sb3_hmfp.run import RunSpec
 from sb3_hmfp.walker import train_walker
 
 TINY_RUN = [

@@ -1,7 +1,8 @@
 """Side-by-side benchmarks of HMFP and SB3's PPO, DDPG, TD3, SAC under one protocol (``docs/guide/benchmark.md``)."""
 
 from sb3_hmfp.benchmark.report import write_report
-from sb3_hmfp.benchmark.runner import RunSpec, run
+from sb3_hmfp.benchmark.runner import run
 from sb3_hmfp.benchmark.suite import make_specs, run_suite
+from sb3_hmfp.run import RunSpec
 
 __all__ = ["RunSpec", "make_specs", "run", "run_suite", "write_report"]

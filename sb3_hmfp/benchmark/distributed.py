@@ -17,8 +17,9 @@ import inspect
 import pathlib
 import time
 
-from sb3_hmfp.benchmark.runner import RUN_FILES, RunSpec, check_resumable, run
+from sb3_hmfp.benchmark.runner import RUN_FILES, check_resumable, run
 from sb3_hmfp.benchmark.suite import check_folder, check_protocol, spec_from_dict
+from sb3_hmfp.run import RunSpec
 from sb3_hmfp.zoo.cli import UsageError, with_psycopg_driver
 
 #: Seconds between a running trial's heartbeats, and after which a silent one counts as failed.

@@ -6,7 +6,7 @@ import pathlib
 
 import numpy as np
 
-from sb3_hmfp.benchmark.runner import read_result, read_state
+from sb3_hmfp.run import read_result, read_state
 
 #: How far apart (max / min) the machine speeds of a folder's commands may be before the report says that its
 #: wall-clock figures may not compare across commands: below the 2.8x between two machines of one CPU model name.

@@ -17,9 +17,10 @@ import time
 from collections.abc import Iterator
 from importlib import metadata
 
-from sb3_hmfp.benchmark.runner import THRESHOLDS, RunSpec, check_resumable, is_finished, run
+from sb3_hmfp.benchmark.runner import THRESHOLDS, check_resumable, run
 from sb3_hmfp.checkpoints import write_json_atomically
 from sb3_hmfp.checks import UsageError, check_algo_fits_env, check_distinct, check_env, check_positive
+from sb3_hmfp.run import RunSpec, is_finished
 from sb3_hmfp.zoo.cli import check_algo, check_config_entry, config_path
 
 #: What must be the same for two commands to share a results folder (budget, algos and seeds may grow).
