@@ -128,9 +128,8 @@ def test_a_new_run_ignores_statistics_in_the_working_directory(tmp_path, tiny_co
 
 def test_evaluations_step_several_envs_together(tmp_path, tiny_config, monkeypatch):
     import stable_baselines3.common.callbacks as callbacks
+    import stable_baselines3.common.evaluation as evaluation
     from stable_baselines3.common.evaluation import evaluate_policy
-
-    import sb3_hmfp.walker as walker
 
     calls = []
 
@@ -139,7 +138,7 @@ def test_evaluations_step_several_envs_together(tmp_path, tiny_config, monkeypat
         return evaluate_policy(model, env, n_eval_episodes=n_eval_episodes, **kwargs)
 
     monkeypatch.setattr(callbacks, "evaluate_policy", recording)  # EvalCallback's periodic evaluations
-    monkeypatch.setattr(walker, "evaluate_policy", recording)  # the final one
+    monkeypatch.setattr(evaluation, "evaluate_policy", recording)  # the final one
     common = dict(env_id="Pendulum-v1", hyperparams=tiny_config, eval_freq=256, save_freq=256, progress_bar=False)
     train_walker(tmp_path / "run", eval_episodes=2, final_eval_episodes=5, eval_envs=3, **common)
     assert calls == [(3, 2), (3, 2), (3, 5)]
