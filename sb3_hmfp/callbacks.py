@@ -138,8 +138,9 @@ class RunCheckpointCallback(CheckpointCallback):
         files = [path for path in checkpoint_files(folder, self.name_prefix, int(self.num_timesteps))[:3] if path.exists()]
         for path in files:  # no replay buffer for on-policy algorithms, no statistics without VecNormalize
             fsync_path(path)
-        manifest = {"timesteps": int(self.num_timesteps), "files": [path.name for path in files]}
-        manifest.update(self.state() if self.state else {})
+        # The run's state, then this checkpoint's own step count and files (a state read back from an earlier
+        # manifest holds that one's).
+        manifest = dict(self.state() if self.state else {}, timesteps=int(self.num_timesteps), files=[p.name for p in files])
         write_json_atomically(pathlib.Path(self._checkpoint_path(extension="json")), manifest)
         for steps in complete_checkpoints(folder, self.name_prefix)[self.keep :]:
             # The manifest first: a kill midway leaves an unmarked (incomplete) checkpoint, never a marked one

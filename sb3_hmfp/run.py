@@ -265,6 +265,7 @@ class Run:
         # A manifest of the main job's from before it held the run's state has its training time only.
         self.state = {"train_seconds": 0.0, "curve": [], "episodes": []}
         self.state.update(previous[1] if previous else {"hyperparams": recorded_entry(entry_name, entries)})
+        self.state.pop("files", None), self.state.pop("timesteps", None)  # the checkpoint's own, not the run's
         self.state.setdefault("config_entry", entry_name)
         # Wall-clock of the whole run (set-up, training, evaluations, checkpoints), summed over the processes that
         # ran it: what a user waits for. Time after the last checkpoint of a killed process is not counted.

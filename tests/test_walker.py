@@ -254,6 +254,14 @@ def test_resume_keeps_history_time_and_the_best_model_and_prunes_checkpoints(tmp
     history = np.load(output / "eval" / "evaluations.npz")["timesteps"].tolist()
     assert history[: len([t for t in history_before if t <= 384])] == [t for t in history_before if t <= 384]
     assert history[-1] > 384 and history == sorted(history)  # the resumed piece evaluates on after the old ones
+    # Each manifest of the resumed piece names its own checkpoint (not the one the run resumed from), so that a
+    # second resume finds every file it lists.
+    for path in checkpoints.glob("*.json"):
+        manifest = json.loads(path.read_text())
+        assert path.name == f"hmfp_{manifest['timesteps']}_steps.json"
+        assert all((checkpoints / name).exists() for name in manifest["files"])
+    summary = train_walker(output, hyperparams=tiny_config, n_timesteps=1024, resume=True, keep_checkpoints=2, **COMMON)
+    assert summary["timesteps"] == 1024 and "hmfp_768_steps.zip" in capsys.readouterr().out
 
 
 def test_resume_without_a_complete_checkpoint_does_not_start_over_the_old_run(tmp_path, tiny_config):
