@@ -118,11 +118,13 @@ class RunCheckpointCallback(CheckpointCallback):
             max(save_freq, 1), save_path, name_prefix=name_prefix, save_replay_buffer=True, save_vecnormalize=True
         )
         self.periodic = save_freq > 0
+        self.saved_at: int | None = None  # the step count of the last checkpoint this callback saved
         self.state = state
         self.keep = keep
 
     def _on_step(self) -> bool:
-        if self.periodic and self.n_calls % self.save_freq == 0:
+        # A step already checkpointed (after its evaluation) is not saved a second time.
+        if self.periodic and self.n_calls % self.save_freq == 0 and self.saved_at != self.model.num_timesteps:
             self.save()
         return True
 
@@ -142,6 +144,7 @@ class RunCheckpointCallback(CheckpointCallback):
         # manifest holds that one's).
         manifest = dict(self.state() if self.state else {}, timesteps=int(self.num_timesteps), files=[p.name for p in files])
         write_json_atomically(pathlib.Path(self._checkpoint_path(extension="json")), manifest)
+        self.saved_at = int(self.num_timesteps)
         for steps in complete_checkpoints(folder, self.name_prefix)[self.keep :]:
             # The manifest first: a kill midway leaves an unmarked (incomplete) checkpoint, never a marked one
             # whose files are gone.
