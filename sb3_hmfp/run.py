@@ -120,6 +120,36 @@ def write_curves(run_dir: pathlib.Path, state: dict) -> None:
     _write_csv(run_dir / "episodes.csv", state["episodes"])
 
 
+def read_csv(path: pathlib.Path) -> list[dict]:
+    """The rows of a run's ``curve.csv`` or ``episodes.csv`` as its state holds them (numbers as numbers; none: no file)."""
+
+    def cell(value: str) -> int | float | str | None:
+        for number in (int, float):
+            try:
+                return number(value)
+            except ValueError:
+                pass
+        return value or None
+
+    if not path.exists():
+        return []
+    with open(path, newline="") as file:
+        return [{key: cell(value) for key, value in row.items()} for row in csv.DictReader(file)]
+
+
+def read_curves(run_dir: pathlib.Path, algo: str | None = None) -> dict | None:
+    """
+    A run's state as far as it is known: its newest checkpoint's, else its evaluation curve and training episodes
+    from ``curve.csv`` and ``episodes.csv`` (a committed folder, whose checkpoints are not); None: neither.
+
+    :param algo: as for :func:`read_state`
+    """
+    state = read_state(run_dir, algo)
+    if state is None and (run_dir / "curve.csv").exists():
+        state = {"curve": read_csv(run_dir / "curve.csv"), "episodes": read_csv(run_dir / "episodes.csv")}
+    return state
+
+
 def peak_memory_mb() -> float:
     """Peak resident memory of this process, in MiB."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -143,6 +173,15 @@ def config_entry(spec: RunSpec) -> tuple[str | None, dict]:
         return None, {}
     entries = read_yml(path)
     return config_entry_name(entries, spec.env_id, earlier_version=True), entries
+
+
+def run_hyperparams(spec: RunSpec) -> dict | None:
+    """
+    The config entry a run trains with, as its yml file holds it now (:func:`config_entry`, recorded as
+    :func:`recorded_entry` records it; None: no such file or entry). Kept with the run's checkpoints and result, so
+    that a later change is seen.
+    """
+    return recorded_entry(*config_entry(spec))
 
 
 def read_result(run_dir: pathlib.Path) -> dict | None:
@@ -232,6 +271,8 @@ class Run:
     :param progress_bar: show SB3's progress bar
     :param verbose: verbosity of the model
     :param device: torch device of the model
+    :param previous: the checkpoint to resume from, as :func:`~sb3_hmfp.checkpoints.resume_point` gave it to a
+        caller that has read it already (None: the newest complete one in ``run_dir``, if any)
     """
 
     def __init__(
@@ -247,6 +288,7 @@ class Run:
         progress_bar: bool = False,
         verbose: int = 0,
         device: str = "cpu",
+        previous: tuple[int, dict] | None = None,
     ) -> None:
         from sb3_hmfp.zoo.experiment import setup
 
@@ -255,7 +297,7 @@ class Run:
         self.eval_seed, self.progress_bar = eval_seed, progress_bar
         checkpoints = run_dir / "checkpoints"
         restore_folder(run_dir / "best")
-        previous = resume_point(checkpoints, spec.algo)
+        previous = previous or resume_point(checkpoints, spec.algo)
         if previous is None and has_checkpoint(run_dir, spec.algo):
             raise ValueError(
                 f"{run_dir}: none of its checkpoints reads back (see the warnings above); move the folder away "
@@ -433,7 +475,7 @@ class Run:
             "peak_memory_mb": round(peak_memory_mb(), 1),
             # Algorithms without a Q-critic (PPO, A2C...) report their value loss in the critic-loss panel.
             "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
-            # The config entry it trained with (``run_hyperparams``; None for a run started before it was recorded).
+            # The config entry it trained with (:func:`run_hyperparams`; None for a run started before it was recorded).
             "hyperparams": state.get("hyperparams"),
             # The name of that entry: the env's own, or an earlier version's (rl-zoo's HalfCheetah-v4 for HalfCheetah-v5).
             "config_entry": state.get("config_entry"),
@@ -467,3 +509,73 @@ class BudgetCallback(BaseCallback):
             # otherwise leave an orphan whose parent is already init, which nothing stops.
             os._exit(1)
         return self.run.episodes_left()
+
+
+#: The files of a run that hold its results (a finished run's, what a report needs; no checkpoint).
+RESULT_FILES = ("result.json", "curve.csv", "episodes.csv")
+
+
+def check_resumable(run_dir: pathlib.Path, spec: RunSpec) -> None:
+    """
+    Refuse, before anything runs, a run that cannot go on as asked:
+
+    - its result or checkpoint was made with another config entry than its yml file holds now (a changed shipped
+      ``hmfp.yml`` entry, another rl-zoo release's config): resumed, it would mix two configs; finished, it would
+      stand for a config it did not run;
+    - its folder records results (:data:`RESULT_FILES`) that this budget goes beyond, with no checkpoint to go on
+      from (a result folder committed without its git-ignored checkpoints, on a fresh clone): started from 0
+      instead, the run would overwrite the results it was meant to extend.
+
+    :raises UsageError: naming the run and what is wrong
+    """
+    from sb3_hmfp.checks import UsageError
+    from sb3_hmfp.hmfp.hyperparameters import with_current_names
+
+    recorded = [name for name in RESULT_FILES if (run_dir / name).exists()]
+    checkpointed = has_checkpoint(run_dir, spec.algo)
+    if not recorded and not checkpointed:
+        return
+    result = read_result(run_dir)
+    # The entry it trained with: its result's, else its newest checkpoint's (None: a run from before it was recorded).
+    trained_with = (result if result is not None else read_state(run_dir, spec.algo) or {}).get("hyperparams")
+    if trained_with is not None:  # an entry written with the earlier names of renamed parameters is the same entry
+        trained_with, current = with_current_names(trained_with), with_current_names(run_hyperparams(spec) or {})
+        if trained_with != current:
+            changed = sorted(key for key in {*trained_with, *current} if trained_with.get(key) != current.get(key))
+            raise UsageError(
+                f"{run_dir} was trained with another {spec.algo} config for {spec.env_id} than its yml file holds now "
+                f"(changed: {', '.join(changed) or 'the entry is gone'}): move the folder away to run it with the "
+                "current config, or give the config it ran with"
+            )
+    if recorded and not checkpointed and not (result is not None and is_finished(result, spec)):
+        raise UsageError(
+            f"{run_dir} holds results ({', '.join(recorded)}) but no checkpoint to go on from (checkpoints are "
+            "git-ignored and stay on the machine that ran it): resume it there, or move the folder away to run it "
+            "again from the start"
+        )
+
+
+def train_run(spec: RunSpec, run_dir: str | pathlib.Path, parent_pid: int | None = None) -> dict:
+    """
+    Train, evaluate and checkpoint one run in ``run_dir`` until its budget, resuming from its newest complete
+    checkpoint; a run already finished at that budget is not touched.
+
+    :param parent_pid: the process that started this one for the run: the run stops as soon as it is gone (None:
+        nothing is watched)
+    :return: the run's result (also in ``result.json``)
+    """
+    import torch as th
+
+    started = time.monotonic()  # after the process's start and imports (a few seconds, not counted)
+    th.set_num_threads(1)
+    run_dir = pathlib.Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    result = read_result(run_dir)
+    if result is not None and is_finished(result, spec):
+        return result
+    run = Run(spec, run_dir, parent_pid, started)
+    try:
+        run.train()
+        return run.finish()
+    finally:
+        run.close()

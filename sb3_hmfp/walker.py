@@ -32,7 +32,7 @@ from sb3_hmfp.checkpoints import (
 )
 from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs
-from sb3_hmfp.run import Run, RunSpec
+from sb3_hmfp.run import Run, RunSpec, check_resumable
 
 RUN_FILES = (
     "checkpoints",
@@ -171,11 +171,15 @@ def train_walker(
         prepare_output(output, resume=False, overwrite=True)
 
     # One run as the benchmark's are: the model and envs from rl-zoo's ExperimentManager, SB3's evaluation and
-    # checkpoint callbacks, resumed from the newest complete checkpoint.
+    # checkpoint callbacks, resumed from the newest complete checkpoint (read once, here) unless its entry changed.
     spec = RunSpec("hmfp", env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, config=str(hyperparams))
+    spec = dataclasses.replace(spec, eval_envs=eval_envs)
+    if previous is not None:
+        check_resumable(output, spec)
     run = Run(
-        dataclasses.replace(spec, eval_envs=eval_envs),
+        spec,
         output,
+        previous=previous,
         save_freq=save_freq,
         keep=keep_checkpoints,
         eval_seed=1000,

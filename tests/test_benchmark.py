@@ -16,9 +16,9 @@ from envs import needs_missing_mujoco
 
 from sb3_hmfp import HMFP
 from sb3_hmfp.benchmark.__main__ import main as benchmark_main
-from sb3_hmfp.benchmark.report import read_csv
 from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback
 from sb3_hmfp.config import evaluation_seed
+from sb3_hmfp.run import read_csv
 
 TINY = [
     "--env",
@@ -211,8 +211,8 @@ def test_evaluations_step_several_envs_together_and_measure_every_episode(tmp_pa
     import stable_baselines3.common.callbacks as sb3_callbacks
     import stable_baselines3.common.evaluation as evaluation
 
-    from sb3_hmfp.benchmark.runner import run
     from sb3_hmfp.benchmark.suite import make_specs
+    from sb3_hmfp.run import train_run
 
     calls = []
     real = evaluation.evaluate_policy
@@ -227,10 +227,10 @@ def test_evaluations_step_several_envs_together_and_measure_every_episode(tmp_pa
     # Periodic evaluations of 2 episodes at 512 and 1024 steps, then the last and the best model over 5 each;
     # run in this process (the benchmark command runs each in a process of its own), so that the calls are seen.
     (spec,) = make_specs("Pendulum-v1", ["hmfp"], [0], 1024, 512, 2, 5, None, eval_envs=3)
-    result = run(spec, folder)
+    result = train_run(spec, folder / spec.name)
     # Never more envs than an evaluation has episodes (a second run: 2 final episodes over 2 envs).
     (small,) = make_specs("Pendulum-v1", ["hmfp"], [1], 1024, 1024, 1, 2, None, eval_envs=3)
-    run(small, folder)
+    train_run(small, folder / small.name)
     assert calls == [(3, 2), (3, 2), (3, 5), (3, 5), (2, 1), (2, 2), (2, 2)]
     assert len(result["final_returns"]) == 5 and len(result["best_returns"]) == 5
     assert result["spec"]["eval_envs"] == 3
@@ -243,13 +243,13 @@ def test_evaluations_step_several_envs_together_and_measure_every_episode(tmp_pa
 def test_a_step_of_the_system_clock_leaves_training_and_wall_clock_seconds_alone(tmp_path, monkeypatch):
     # The system clock may be set forward while a run trains (NTP, a resumed virtual machine): every duration is
     # measured on the monotonic clock, so that training seconds stay within the run's wall-clock.
-    from sb3_hmfp.benchmark.runner import run
     from sb3_hmfp.benchmark.suite import make_specs
+    from sb3_hmfp.run import train_run
 
     real, steps = time.time, iter(range(10**9))
     monkeypatch.setattr(time, "time", lambda: real() + 60.0 * next(steps))  # a minute forward at every reading
     (spec,) = make_specs("Pendulum-v1", ["hmfp"], [0], 1024, 512, 1, 1, None)
-    result = run(spec, tmp_path / "pendulum")
+    result = train_run(spec, tmp_path / "pendulum" / spec.name)
     curve = read_csv(tmp_path / "pendulum" / spec.name / "curve.csv")
     assert 0 < result["train_seconds"] < result["wall_seconds"] < 600
     assert all(0 < point["train_seconds"] < point["wall_seconds"] < 600 for point in curve)
@@ -257,9 +257,9 @@ def test_a_step_of_the_system_clock_leaves_training_and_wall_clock_seconds_alone
 
 def test_a_peer_without_an_entry_for_the_env_trains_with_its_earlier_versions_entry_and_the_report_says_so(tmp_path):
     from sb3_hmfp.benchmark.report import write_report
-    from sb3_hmfp.benchmark.runner import run_hyperparams
     from sb3_hmfp.benchmark.suite import make_specs
     from sb3_hmfp.checks import read_yml
+    from sb3_hmfp.run import run_hyperparams
     from sb3_hmfp.zoo.cli import config_path
 
     # rl-zoo names its MuJoCo entries for the v4 envs; a benchmark on v5 trains PPO with them, unchanged.
@@ -313,9 +313,8 @@ def test_episode_budget_ends_runs_and_counts_as_finished(tmp_path):
     stamp = os.path.getmtime(folder / "hmfp_seed0" / "result.json")
     benchmark_main([*command, "--output", str(folder)])
     assert os.path.getmtime(folder / "hmfp_seed0" / "result.json") == stamp
-    assert progress_lines(folder, make_specs("Pendulum-v1", ["hmfp"], [0], 100_000, 512, 1, 1, None, None, 3))[0].endswith(
-        "done"
-    )
+    larger = make_specs("Pendulum-v1", ["hmfp"], [0], 100_000, 512, 1, 1, None, max_episodes=3)
+    assert progress_lines(folder, larger)[0].endswith("done")
 
 
 def test_report_gives_each_algorithms_best_evaluation_and_time_to_threshold(tiny_benchmark):
@@ -805,21 +804,21 @@ def test_report_of_a_mixed_on_and_off_policy_benchmark_has_the_equal_compute_tab
 
 
 def test_return_at_minutes_and_the_minute_grid():
-    from sb3_hmfp.benchmark.report import minute_grid_scores, return_at_minutes
+    from sb3_hmfp.benchmark.report import grid_scores, return_at_minutes
 
     curve = [
         {"timesteps": 100, "train_seconds": 61.0, "mean_return": -50.0},
         {"timesteps": 200, "train_seconds": 121.0, "mean_return": 10.0},
         {"timesteps": 300, "train_seconds": 180.5, "mean_return": 20.0},
     ]
-    finished = {"state": {"curve": curve}, "result": {"timesteps": 300}}
-    unfinished = {"state": {"curve": curve}, "result": None}
+    finished = {"curve": curve, "result": {"timesteps": 300}}
+    unfinished = {"curve": curve, "result": None}
     assert return_at_minutes(finished, 1) == -50.0  # the first evaluation once a minute had passed
     assert return_at_minutes(finished, 2) == 10.0
     assert return_at_minutes(finished, 3) == 20.0
     assert return_at_minutes(finished, 10) == 20.0  # ended on its step budget before 10 minutes: its last
     assert return_at_minutes(unfinished, 10) is None  # not there yet
-    minutes, scores = minute_grid_scores([finished, unfinished], np.array([0.5, 1.5, 2.5, 3.5]))
+    minutes, scores = grid_scores([finished, unfinished], np.array([0.5, 1.5, 2.5, 3.5]))
     # Before the first evaluation nothing is known; past the unfinished run's last evaluation neither.
     assert minutes.tolist() == [1.5, 2.5]
     assert scores.tolist() == [[-50.0, 10.0], [-50.0, 10.0]]

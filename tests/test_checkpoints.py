@@ -1,4 +1,4 @@
-"""The run protocol's files (``sb3_hmfp.checkpoints``), as the main job and the benchmark runner use them."""
+"""The run protocol's files (``sb3_hmfp.checkpoints``), as the main job and the benchmark use them."""
 
 import json
 import os
@@ -10,9 +10,7 @@ import yaml
 
 from sb3_hmfp import checkpoints
 from sb3_hmfp.benchmark.__main__ import main as benchmark_main
-from sb3_hmfp.benchmark.report import read_csv
-from sb3_hmfp.benchmark.runner import run
-from sb3_hmfp.run import RunSpec
+from sb3_hmfp.run import RunSpec, read_csv, train_run
 from sb3_hmfp.walker import train_walker
 
 TINY_RUN = [
@@ -69,7 +67,8 @@ def test_main_job_flushes_every_checkpoint_file_before_its_manifest(tmp_path, fs
 
 def test_benchmark_flushes_every_checkpoint_file_before_its_manifest(tmp_path, fsynced):
     # In this process (the benchmark command runs each run in a process of its own, out of the fixture's reach).
-    run(RunSpec("hmfp", "Pendulum-v1", 0, 1024, eval_freq=512, eval_episodes=1, final_eval_episodes=1), tmp_path / "bench")
+    spec = RunSpec("hmfp", "Pendulum-v1", 0, 1024, eval_freq=512, eval_episodes=1, final_eval_episodes=1)
+    train_run(spec, tmp_path / "bench" / "hmfp_seed0")
     folder = (tmp_path / "bench" / "hmfp_seed0" / "checkpoints").resolve()
     for steps in (512, 1024):  # a checkpoint after each evaluation
         manifest = events_index(fsynced, f"replace {folder / f'hmfp_{steps}_steps.json'}")
@@ -130,7 +129,7 @@ def test_benchmark_run_whose_checkpoints_all_fail_to_read_is_not_started_over(fi
     for model in (run_dir / "checkpoints").glob("hmfp_*_steps.zip"):
         model.write_bytes(b"")
     with pytest.raises(ValueError, match="none of its checkpoints reads back"):
-        run(RunSpec("hmfp", "Pendulum-v1", 0, 1024, eval_freq=512, eval_episodes=1, final_eval_episodes=1), folder)
+        train_run(RunSpec("hmfp", "Pendulum-v1", 0, 1024, eval_freq=512, eval_episodes=1, final_eval_episodes=1), run_dir)
     assert sorted(p.name for p in (run_dir / "checkpoints").glob("*.json")) == ["hmfp_1024_steps.json", "hmfp_512_steps.json"]
 
 

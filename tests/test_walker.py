@@ -278,6 +278,19 @@ def test_resume_without_a_complete_checkpoint_does_not_start_over_the_old_run(tm
     assert (output / "hmfp_Pendulum-v1.zip").exists() and list((output / "checkpoints").iterdir())  # all kept
 
 
+def test_resume_with_a_changed_config_entry_is_refused_and_changes_nothing(tmp_path, tiny_config, capsys):
+    output = tmp_path / "run"
+    train_walker(output, hyperparams=tiny_config, n_timesteps=256, **COMMON)
+    (output / "summary.json").unlink()  # stopped before its end: a checkpoint at 256 steps to go on from
+    entries = yaml.safe_load(tiny_config.read_text())
+    entries["Pendulum-v1"]["learning_starts"] = 100  # the entry changed since the run started
+    tiny_config.write_text(yaml.safe_dump(entries))
+    before = sorted(p.name for p in (output / "checkpoints").iterdir())
+    with pytest.raises(SystemExit, match=r"^error: .* was trained with another hmfp config .*changed: learning_starts"):
+        main(["--env", "Pendulum-v1", "--hyperparams", str(tiny_config), "-n", "512", "--output", str(output), "--resume"])
+    assert sorted(p.name for p in (output / "checkpoints").iterdir()) == before
+
+
 def test_resume_of_a_run_killed_while_writing_its_first_checkpoint_starts_afresh(tmp_path, tiny_config, capsys):
     output = tmp_path / "run"
     train_walker(output, hyperparams=tiny_config, n_timesteps=128, keep_checkpoints=1, **COMMON)

@@ -39,28 +39,14 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--n-timesteps", type=int, required=True, help="training budget per run, in env steps")
     parser.add_argument("--max-episodes", type=int, default=None, help="also stop each run after this many training episodes")
-    parser.add_argument(
-        "--time-budget",
-        type=float,
-        default=None,
-        help="also stop each run after this many minutes of training wall-clock (evaluations and checkpoints not "
-        "counted; summed over the pieces of an interrupted run)",
-    )
+    budget = "also stop each run after this many minutes of training (evaluations and checkpoints not counted)"
+    parser.add_argument("--time-budget", type=float, default=None, help=budget)
     parser.add_argument("--eval-freq", type=int, default=25_000, help="evaluate and checkpoint every N env steps")
-    parser.add_argument(
-        "--eval-minutes",
-        type=float,
-        default=None,
-        help="also evaluate and checkpoint every M minutes of training wall-clock (for the equal-compute report)",
-    )
+    every = "also evaluate and checkpoint every M minutes of training (for the equal-compute report)"
+    parser.add_argument("--eval-minutes", type=float, default=None, help=every)
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--final-eval-episodes", type=int, default=100)
-    parser.add_argument(
-        "--eval-envs",
-        type=int,
-        default=10,
-        help="evaluation envs stepped together, the policy batched over them (episodes of the same kind, measured faster)",
-    )
+    parser.add_argument("--eval-envs", type=int, default=10, help="evaluation envs stepped together (faster evaluations)")
     parser.add_argument("--threshold", type=float, default=None, help="return for time-to-threshold (default per env)")
     parser.add_argument("--n-jobs", type=int, default=1, help="parallel runs (one torch thread each)")
     parser.add_argument("--output", default=None, help="results folder (default: benchmarks/results/<env>)")
@@ -68,11 +54,8 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument("--hmfp-config", default=None, help="HMFP's yml config (default: hyperparams/hmfp.yml)")
     parser.add_argument("--storage", default=None, help="Optuna storage shared by workers on several machines")
     parser.add_argument("--study-name", default=None, help="the benchmark's study on --storage")
-    parser.add_argument(
-        "--artifacts",
-        default=None,
-        help="folder every worker can reach, for the runs' files (default: <journal>.artifacts beside a journal file)",
-    )
+    artifacts = "folder every worker can reach, for the runs' files (default: <journal>.artifacts beside a journal)"
+    parser.add_argument("--artifacts", default=None, help=artifacts)
     return parser
 
 
@@ -92,21 +75,9 @@ def main(argv: list[str] | None = None) -> None:
             print(write_report(args.folder))
             return
         args = run_parser().parse_args(argv)
-        specs = make_specs(
-            args.env,
-            args.algos,
-            args.seeds,
-            args.n_timesteps,
-            args.eval_freq,
-            args.eval_episodes,
-            args.final_eval_episodes,
-            args.threshold,
-            args.hmfp_config,
-            args.max_episodes,
-            args.time_budget,
-            args.eval_minutes,
-            args.eval_envs,
-        )
+        options = {name: getattr(args, name) for name in ("max_episodes", "time_budget", "eval_minutes", "eval_envs")}
+        protocol = (args.n_timesteps, args.eval_freq, args.eval_episodes, args.final_eval_episodes, args.threshold)
+        specs = make_specs(args.env, args.algos, args.seeds, *protocol, args.hmfp_config, **options)
         output = args.output or f"benchmarks/results/{args.env}"
         check_output_folder("--output", output)
         command = "python -m sb3_hmfp.benchmark " + " ".join(hide_password(arg) if "://" in arg else arg for arg in argv)

@@ -1,15 +1,9 @@
 """
-A benchmark spread over several machines by Optuna: every (algorithm, seed) is one enqueued trial of a
-study on a shared storage (the same storages as the sweeps: a journal file, SQLite, PostgreSQL).
-
-Each worker runs ``python -m sb3_hmfp.benchmark ... --storage URL --study-name NAME [--artifacts PATH]``;
-Optuna hands every waiting trial, so every run, to exactly one worker. A finished run's files (``result.json``,
-``curve.csv``, ``episodes.csv``) go to Optuna's artifact store (a folder every worker can reach: ``--artifacts``,
-by default ``<journal>.artifacts`` beside a journal file), and only the run's name and final return to the
-storage, so ``python -m sb3_hmfp.benchmark report FOLDER --storage URL --study-name NAME [--artifacts PATH]``
-gathers every worker's runs into one folder, with nothing but the storage and the artifact location, and builds
-the report there. Everything goes through Optuna's public API. With a PostgreSQL storage, trials of a worker
-that died are marked failed by Optuna's heartbeat and run again by the next worker.
+A benchmark spread over several machines by Optuna's public API: every (algorithm, seed) is one enqueued trial
+of a study on a shared storage (a journal file, SQLite, PostgreSQL), which Optuna hands to exactly one worker.
+A finished run's files go to Optuna's artifact store (``--artifacts``, a folder every worker can reach; by default
+beside a journal file), its final return to the storage; ``report FOLDER --storage URL --study-name NAME`` gathers
+them all into one folder. On PostgreSQL, a dead worker's trials are failed by Optuna's heartbeat and run again.
 """
 
 import dataclasses
@@ -17,9 +11,8 @@ import inspect
 import pathlib
 import time
 
-from sb3_hmfp.benchmark.runner import RUN_FILES, check_resumable, run
-from sb3_hmfp.benchmark.suite import check_folder, check_protocol, spec_from_dict
-from sb3_hmfp.run import RunSpec
+from sb3_hmfp.benchmark.suite import check_folder, prepare_folder, spec_from_dict
+from sb3_hmfp.run import RESULT_FILES, RunSpec, train_run
 from sb3_hmfp.zoo.cli import UsageError, with_psycopg_driver
 
 #: Seconds between a running trial's heartbeats, and after which a silent one counts as failed.
@@ -44,23 +37,18 @@ def _backend(storage: str):
     )
 
 
-def artifact_location(storage: str, artifacts: str | None) -> str:
+def artifact_store(storage: str, artifacts: str | None):
     """
-    Where the runs' files are shared: ``artifacts``, or ``<journal>.artifacts`` beside a journal file.
+    Optuna's file-system artifact store where the runs' files are shared: ``artifacts``, or ``<journal>.artifacts``
+    beside a journal file (created if missing).
 
     :raises UsageError: for a database storage without ``artifacts``
     """
-    if artifacts:
-        return artifacts
-    if storage.endswith(".log"):
-        return f"{storage}.artifacts"
-    raise UsageError("--storage with a database needs --artifacts: a folder every worker can reach (for the runs' files)")
-
-
-def artifact_store(location: str):
-    """Optuna's file-system artifact store at ``location`` (created if missing)."""
     import optuna
 
+    if not artifacts and not storage.endswith(".log"):
+        raise UsageError("--storage with a database needs --artifacts: a folder every worker can reach (for the runs' files)")
+    location = artifacts or f"{storage}.artifacts"
     pathlib.Path(location).mkdir(parents=True, exist_ok=True)
     return optuna.artifacts.FileSystemArtifactStore(location)
 
@@ -96,18 +84,15 @@ def check_same_benchmark(study, specs: list[RunSpec], study_name: str) -> None:
     """
     if study.user_attrs.get("specs") is None:
         return
-    # How many envs evaluate a run is how it is measured, not what: workers may differ in it (and studies made
-    # before it was a field lack it).
-    theirs = [{k: v for k, v in data.items() if k != "eval_envs"} for data in study.user_attrs["specs"]]
-    ours = [{k: v for k, v in dataclasses.asdict(spec).items() if k != "eval_envs"} for spec in specs]
+    # How many envs evaluate a run is how it is measured, not what: workers may differ in it.
+    theirs = [dataclasses.replace(spec_from_dict(data), eval_envs=0) for data in study.user_attrs["specs"]]
+    ours = [dataclasses.replace(spec, eval_envs=0) for spec in specs]
     if theirs == ours:
         return
-    differences = [
-        f"{key}: {theirs[0].get(key)!r} there, {value!r} here" for key, value in ours[0].items() if theirs[0].get(key) != value
-    ]
-    names = {RunSpec(**{k: v for k, v in data.items() if k in ours[0]}).name for data in theirs}
-    if names != {spec.name for spec in specs}:
-        differences.append(f"runs: {sorted(names)} there, {sorted(spec.name for spec in specs)} here")
+    there, here = dataclasses.asdict(theirs[0]), dataclasses.asdict(ours[0])
+    differences = [f"{key}: {there[key]!r} there, {value!r} here" for key, value in here.items() if there[key] != value]
+    if {spec.name for spec in theirs} != {spec.name for spec in ours}:
+        differences.append(f"runs: {sorted(spec.name for spec in theirs)} there, {sorted(spec.name for spec in ours)} here")
     raise UsageError(
         f"study {study_name!r} holds a benchmark made by a different command ({'; '.join(differences)}); "
         "run every worker with the same arguments, or use another --study-name"
@@ -136,10 +121,8 @@ def run_worker(
     from optuna.trial import TrialState
 
     folder = pathlib.Path(folder)
-    store = artifact_store(artifact_location(storage, artifacts))
-    check_protocol(folder, specs)
-    check_resumable(folder, specs)
-    check_folder(folder, specs, command)
+    store = artifact_store(storage, artifacts)
+    prepare_folder(folder, specs, command)
     by_name = {spec.name: spec for spec in specs}
     study = open_study(storage, study_name, specs)
     check_same_benchmark(study, specs, study_name)
@@ -155,8 +138,8 @@ def run_worker(
         name = trial.suggest_categorical("run", sorted(by_name))
         spec = by_name[name]
         try:
-            result = run(spec, folder)
-            for file_name in RUN_FILES:
+            result = train_run(spec, folder / spec.name)
+            for file_name in RESULT_FILES:
                 optuna.artifacts.upload_artifact(
                     artifact_store=store, file_path=str(folder / spec.name / file_name), study_or_trial=trial
                 )
@@ -177,7 +160,7 @@ def gather(folder: str | pathlib.Path, storage: str, study_name: str, artifacts:
     from optuna.trial import TrialState
 
     folder = pathlib.Path(folder)
-    store = artifact_store(artifact_location(storage, artifacts))
+    store = artifact_store(storage, artifacts)
     study = open_study(storage, study_name)
     specs = [spec_from_dict(data) for data in study.user_attrs["specs"]]
     check_folder(folder, specs, f"gathered from study {study_name!r}")
