@@ -515,38 +515,49 @@ class BudgetCallback(BaseCallback):
 RESULT_FILES = ("result.json", "curve.csv", "episodes.csv")
 
 
+def check_same_config(run_dir: pathlib.Path, spec: RunSpec) -> None:
+    """
+    Refuse a run whose result or newest checkpoint was made with another config entry than its yml file holds now
+    (a changed shipped ``hmfp.yml`` entry, another rl-zoo release's config): resumed, it would mix two configs;
+    finished, it would stand for a config it did not run. A run from before the entry was recorded passes.
+
+    :raises UsageError: naming the run and the changed keys
+    """
+    from sb3_hmfp.checks import UsageError
+    from sb3_hmfp.hmfp.hyperparameters import with_current_names
+
+    result = read_result(run_dir)
+    trained_with = (result if result is not None else read_state(run_dir, spec.algo) or {}).get("hyperparams")
+    if trained_with is None:
+        return
+    # An entry written with the earlier names of renamed parameters is the same entry.
+    trained_with, current = with_current_names(trained_with), with_current_names(run_hyperparams(spec) or {})
+    if trained_with != current:
+        changed = sorted(key for key in {*trained_with, *current} if trained_with.get(key) != current.get(key))
+        raise UsageError(
+            f"{run_dir} was trained with another {spec.algo} config for {spec.env_id} than its yml file holds now "
+            f"(changed: {', '.join(changed) or 'the entry is gone'}): move the folder away to run it with the "
+            "current config, or give the config it ran with"
+        )
+
+
 def check_resumable(run_dir: pathlib.Path, spec: RunSpec) -> None:
     """
-    Refuse, before anything runs, a run that cannot go on as asked:
-
-    - its result or checkpoint was made with another config entry than its yml file holds now (a changed shipped
-      ``hmfp.yml`` entry, another rl-zoo release's config): resumed, it would mix two configs; finished, it would
-      stand for a config it did not run;
-    - its folder records results (:data:`RESULT_FILES`) that this budget goes beyond, with no checkpoint to go on
-      from (a result folder committed without its git-ignored checkpoints, on a fresh clone): started from 0
-      instead, the run would overwrite the results it was meant to extend.
+    Refuse, before anything runs, a run that cannot go on as asked: one made with another config entry
+    (:func:`check_same_config`), or one whose folder records results (:data:`RESULT_FILES`) that this budget goes
+    beyond with no checkpoint to go on from (a result folder committed without its git-ignored checkpoints, on a
+    fresh clone: started from 0 instead, the run would overwrite the results it was meant to extend).
 
     :raises UsageError: naming the run and what is wrong
     """
     from sb3_hmfp.checks import UsageError
-    from sb3_hmfp.hmfp.hyperparameters import with_current_names
 
     recorded = [name for name in RESULT_FILES if (run_dir / name).exists()]
     checkpointed = has_checkpoint(run_dir, spec.algo)
     if not recorded and not checkpointed:
         return
+    check_same_config(run_dir, spec)
     result = read_result(run_dir)
-    # The entry it trained with: its result's, else its newest checkpoint's (None: a run from before it was recorded).
-    trained_with = (result if result is not None else read_state(run_dir, spec.algo) or {}).get("hyperparams")
-    if trained_with is not None:  # an entry written with the earlier names of renamed parameters is the same entry
-        trained_with, current = with_current_names(trained_with), with_current_names(run_hyperparams(spec) or {})
-        if trained_with != current:
-            changed = sorted(key for key in {*trained_with, *current} if trained_with.get(key) != current.get(key))
-            raise UsageError(
-                f"{run_dir} was trained with another {spec.algo} config for {spec.env_id} than its yml file holds now "
-                f"(changed: {', '.join(changed) or 'the entry is gone'}): move the folder away to run it with the "
-                "current config, or give the config it ran with"
-            )
     if recorded and not checkpointed and not (result is not None and is_finished(result, spec)):
         raise UsageError(
             f"{run_dir} holds results ({', '.join(recorded)}) but no checkpoint to go on from (checkpoints are "

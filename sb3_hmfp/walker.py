@@ -32,7 +32,7 @@ from sb3_hmfp.checkpoints import (
 )
 from sb3_hmfp.checks import UsageError, check_env, check_positive
 from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs
-from sb3_hmfp.run import Run, RunSpec, check_resumable
+from sb3_hmfp.run import Run, RunSpec, check_same_config
 
 RUN_FILES = (
     "checkpoints",
@@ -175,7 +175,7 @@ def train_walker(
     spec = RunSpec("hmfp", env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, config=str(hyperparams))
     spec = dataclasses.replace(spec, eval_envs=eval_envs)
     if previous is not None:
-        check_resumable(output, spec)
+        check_same_config(output, spec)
     run = Run(
         spec,
         output,

@@ -85,11 +85,9 @@ def main(argv: list[str] | None = None) -> None:
             check_storage(args.storage)
             storage = move_password_to_environment(args.storage) if "://" in args.storage else args.storage
             ran = run_worker(output, specs, storage, _study_name(args.study_name), command=command, artifacts=args.artifacts)
-            print(
-                f"This worker ran {ran} run(s); gather them all with: python -m sb3_hmfp.benchmark report {output} "
-                f"--storage {hide_password(args.storage)} --study-name {args.study_name}"
-                + (f" --artifacts {args.artifacts}" if args.artifacts else "")
-            )
+            gather_command = f"report {output} --storage {hide_password(args.storage)} --study-name {args.study_name}"
+            gather_command += f" --artifacts {args.artifacts}" if args.artifacts else ""
+            print(f"This worker ran {ran} run(s); gather them all with: python -m sb3_hmfp.benchmark {gather_command}")
             return
         run_suite(output, specs, n_jobs=args.n_jobs, command=command, refresh_seconds=args.refresh)
         print(write_report(output))

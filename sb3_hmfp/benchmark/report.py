@@ -228,8 +228,8 @@ def markdown_table(summary: dict) -> str:
 
 def equal_compute_section(summary: dict) -> list[str]:
     """
-    The equal-compute view (a folder whose runs had ``--time-budget``): each algorithm's return at every quarter of
-    the budget, env steps reached, minutes to the threshold, env steps/s as a ratio to HMFP's (nothing: no budget).
+    The equal-compute view's paragraphs (a folder whose runs had ``--time-budget``; none without): each algorithm's
+    return at every quarter of the budget, env steps reached, minutes to the threshold, env steps/s ÷ HMFP's.
     """
     marks = summary.get("time_marks") or []
     if not marks:
@@ -252,15 +252,12 @@ def equal_compute_section(summary: dict) -> list[str]:
         ])  # fmt: skip
     return [
         f"## At equal compute: {summary['time_budget']:g} minutes of training per run",
-        "",
         "Return at t minutes: each run's first evaluation once t minutes of training wall-clock had passed "
         "(evaluations and checkpoints not counted; runs also evaluate every --eval-minutes, so that evaluation "
         "falls at t within one update), or its last evaluation if it ended on its step budget before t; IQM over "
         "seeds with a 95% stratified-bootstrap interval (rliable). Env steps/s ÷ HMFP's: the ratio of training "
         "speeds measured in this folder.",
-        "",
         _table(header, rows),
-        "",
     ]
 
 
@@ -375,11 +372,9 @@ def figures(folder: pathlib.Path, runs: dict[str, list[dict]] | None = None) -> 
     env_id, threshold = meta["protocol"]["env_id"], meta["protocol"].get("threshold")
     runs = load_runs(folder) if runs is None else runs
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-    single, minute_axis = plt.subplots(figsize=(8, 5))
-    axes_of = [(axes[0], "timesteps", 1.0, "env steps"), (axes[1], "train_seconds", 60.0, "training minutes")]
-    axes_of.append((minute_axis, "train_seconds", 60.0, "training wall-clock (minutes; evaluations not counted)"))
-    for ax, key, scale, xlabel in axes_of:
+    (fig, axes), (single, minute_axis) = plt.subplots(1, 2, figsize=(12, 4.5)), plt.subplots(figsize=(8, 5))
+    minutes = ("train_seconds", 60.0, "training wall-clock (minutes; evaluations not counted)")
+    for ax, key, scale, xlabel in [(axes[0], "timesteps", 1.0, "env steps"), (axes[1], *minutes), (minute_axis, *minutes)]:
         for (algo, entries), color in zip(runs.items(), colors):
             _iqm_curve(ax, entries, algo, color, key, scale)
         ax.set(xlabel=xlabel, ylabel="deterministic eval return")
@@ -454,11 +449,9 @@ def machine_lines(meta: dict) -> list[str]:
             break
     unmeasured = [entry["date"] for entry, s in zip(meta["commands"], speeds) if not s]
     if unmeasured and len(unmeasured) < len(speeds):
-        lines += [
-            "",
-            f"Machine speed not measured for the commands of {', '.join(unmeasured)} (made before the benchmark "
-            "measured it): minutes and env steps/s compare across commands only if those ran on the same machine.",
-        ]
+        lines += ["", f"Machine speed not measured for the commands of {', '.join(unmeasured)} (made before the "
+                  "benchmark measured it): minutes and env steps/s compare across commands only if those ran on the "
+                  "same machine."]  # fmt: skip
     return lines
 
 
@@ -471,46 +464,36 @@ def write_report(folder: str | pathlib.Path) -> str:
     protocol = meta["protocol"]
     runs = load_runs(folder)
     summary, rows, images = summarize(folder, runs), run_rows(folder, runs), figures(folder, runs)
-    entries = []
-    for algo, runs_of in runs.items():  # runs that trained with another env's config entry (an earlier version's)
-        env_id = summary["env_id"]
+    env_id = summary["env_id"]
+    entries = []  # algorithms that trained with another env's config entry (an earlier version's)
+    for algo, runs_of in runs.items():
         names = ", ".join(f"`{n}`" for n in sorted({e["config_entry"] for e in runs_of} - {None, env_id}))
         if names:
-            entries += [f"{algo} trains with its config's {names} entry, unchanged: the config has none for {env_id}.", ""]
-    text = "\n".join(
-        [
-            f"# Benchmark: {summary['env_id']}",
-            "",
-            "Commands that built this folder (a run started again with a larger budget resumes from its checkpoint):",
-            "",
-            *(f"- {entry['date']}: `{entry['command']}`" for entry in meta["commands"]),
-            "",
-            *machine_lines(meta),
-            "",
-            *entries,
-            f"Protocol: deterministic evaluation on a separate env every {protocol['eval_freq']:,} env steps "
-            f"({protocol['eval_episodes']} episodes), final evaluation over {protocol['final_eval_episodes']} "
-            "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
-            "Training minutes exclude evaluation and checkpoint time; wall-clock minutes are the whole run (set-up, "
-            "training, evaluations, checkpoints, final evaluations; summed over the pieces of a resumed run). Both are "
-            "measured on a shared machine (up to n-jobs runs at once, plus any other benchmark started beside them), "
-            "so compare speeds within one table. "
-            "Best eval: IQM over seeds of each run's best periodic evaluation. Best model: the model of that "
-            "evaluation (kept as SB3's EvalCallback keeps best_model.zip), re-evaluated on as many fresh episodes "
-            "as the final evaluation.",
-            "",
-            markdown_table(summary),
-            "",
-            *equal_compute_section(summary),
-            "Per run (the last five columns are the paper's figures, from the training episodes; hull velocity is "
-            "obs[2] / 0.12, the hull's horizontal velocity in Box2D metres per second):",
-            "",
-            runs_table(rows),
-            "",
-            *(f"![{image.stem}]({image.name})" for image in images),
-            "",
-        ]
-    )
+            entries.append(f"{algo} trains with its config's {names} entry, unchanged: the config has none for {env_id}.")
+    paragraphs = [
+        f"# Benchmark: {env_id}",
+        "Commands that built this folder (a run started again with a larger budget resumes from its checkpoint):",
+        "\n".join(f"- {entry['date']}: `{entry['command']}`" for entry in meta["commands"]),
+        "\n".join(machine_lines(meta)),
+        *entries,
+        f"Protocol: deterministic evaluation on a separate env every {protocol['eval_freq']:,} env steps "
+        f"({protocol['eval_episodes']} episodes), final evaluation over {protocol['final_eval_episodes']} "
+        "episodes. Final return: IQM over seeds of each run's final mean, 95% stratified-bootstrap interval (rliable). "
+        "Training minutes exclude evaluation and checkpoint time; wall-clock minutes are the whole run (set-up, "
+        "training, evaluations, checkpoints, final evaluations; summed over the pieces of a resumed run). Both are "
+        "measured on a shared machine (up to n-jobs runs at once, plus any other benchmark started beside them), "
+        "so compare speeds within one table. "
+        "Best eval: IQM over seeds of each run's best periodic evaluation. Best model: the model of that "
+        "evaluation (kept as SB3's EvalCallback keeps best_model.zip), re-evaluated on as many fresh episodes "
+        "as the final evaluation.",
+        markdown_table(summary),
+        *equal_compute_section(summary),
+        "Per run (the last five columns are the paper's figures, from the training episodes; hull velocity is "
+        "obs[2] / 0.12, the hull's horizontal velocity in Box2D metres per second):",
+        runs_table(rows),
+        "\n".join(f"![{image.stem}]({image.name})" for image in images),
+    ]
+    text = "\n\n".join(paragraphs) + "\n"
     (folder / "report.md").write_text(text)
     (folder / "summary.json").write_text(json.dumps(dict(summary, runs=rows), indent=1))
     return text

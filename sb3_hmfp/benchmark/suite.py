@@ -116,13 +116,9 @@ def machine_info() -> dict:
     from stable_baselines3.common.utils import get_system_info
 
     cpu = platform.processor()
-    try:
-        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    with contextlib.suppress(OSError):  # Linux: the model name, which platform.processor() is not
+        names = [line for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name")]
+        cpu = names[0].split(":", 1)[1].strip() if names else cpu
     versions = {package: None for package in PACKAGES}
     for package in PACKAGES:
         with contextlib.suppress(metadata.PackageNotFoundError):
@@ -236,15 +232,10 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
 
     :raises UsageError: when the folder holds a benchmark made under another protocol
     """
-    entry = {
-        "command": command,
-        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
-        "machine": machine_info(),  # seconds of speed probes: measured before the lock is taken
-        "algos": sorted({s.algo for s in specs}),
-        "seeds": sorted({s.seed for s in specs}),
-        "n_timesteps": specs[0].n_timesteps,
-        "time_budget": specs[0].time_budget,
-    }
+    entry = {"command": command, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z")}
+    entry["machine"] = machine_info()  # seconds of speed probes: measured before the lock is taken
+    entry |= {"algos": sorted({s.algo for s in specs}), "seeds": sorted({s.seed for s in specs})}
+    entry |= {"n_timesteps": specs[0].n_timesteps, "time_budget": specs[0].time_budget}
     folder.mkdir(parents=True, exist_ok=True)
     meta_path = folder / "meta.json"
     with folder_lock(folder):
@@ -295,12 +286,7 @@ def run_in_own_process(spec: RunSpec, folder: pathlib.Path) -> dict:
 
 
 def run_suite(
-    folder: str | pathlib.Path,
-    specs: list[RunSpec],
-    n_jobs: int = 1,
-    command: str = "",
-    refresh_seconds: float = 30.0,
-    show=print,
+    folder: str | pathlib.Path, specs: list[RunSpec], n_jobs: int = 1, command: str = "", refresh_seconds=30.0, show=print
 ) -> list[dict]:
     """
     Run every spec (resuming unfinished ones, skipping finished ones) in ``n_jobs`` processes and show progress.
@@ -311,8 +297,7 @@ def run_suite(
     prepare_folder(folder, specs, command or " ".join(sys.argv))
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=n_jobs)
     try:
-        futures = {pool.submit(run_in_own_process, spec, folder): spec for spec in specs}
-        pending = set(futures)
+        pending = {pool.submit(run_in_own_process, spec, folder) for spec in specs}
         while pending:
             done, pending = concurrent.futures.wait(pending, timeout=refresh_seconds)
             for future in done:
