@@ -174,8 +174,8 @@ HalfCheetah-v5: &mujoco
 
 # Hopper: the HalfCheetah-v5 entry without the trust region on the DPG step. A screen, 2 seeds at 300k: 3,191.3 and
 # 3,261.0 without it, 2,892.3 and 420.5 with it (benchmarks/results/archive/Hopper-v5-no-trust-region and
-# benchmarks/results/Hopper-v5-halfcheetah-entry); at 1M, seeds 0 and 1: 3,447.0 and 3,524.4, PPO with rl-zoo's entry
-# 1,046.7 and 1,019.7 (benchmarks/results/Hopper-v5).
+# benchmarks/results/Hopper-v5-halfcheetah-entry); at 1M, 3 seeds: IQM 3,494.3 (3,447.0, 3,524.4, 3,511.5), PPO with
+# rl-zoo's entry 1,010.3 (benchmarks/results/Hopper-v5).
 Hopper-v5:
   <<: *mujoco
   dpg_kl_coef: 0.0
