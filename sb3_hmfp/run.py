@@ -515,12 +515,17 @@ class BudgetCallback(BaseCallback):
 RESULT_FILES = ("result.json", "curve.csv", "episodes.csv")
 
 
-def check_same_config(run_dir: pathlib.Path, spec: RunSpec) -> None:
+def check_same_config(
+    run_dir: pathlib.Path,
+    spec: RunSpec,
+    remedy: str = "move the folder away to run it with the current config, or give the config it ran with",
+) -> None:
     """
     Refuse a run whose result or newest checkpoint was made with another config entry than its yml file holds now
     (a changed shipped ``hmfp.yml`` entry, another rl-zoo release's config): resumed, it would mix two configs;
     finished, it would stand for a config it did not run. A run from before the entry was recorded passes.
 
+    :param remedy: what the error tells the user to do
     :raises UsageError: naming the run and the changed keys
     """
     from sb3_hmfp.checks import UsageError
@@ -531,13 +536,14 @@ def check_same_config(run_dir: pathlib.Path, spec: RunSpec) -> None:
     if trained_with is None:
         return
     # An entry written with the earlier names of renamed parameters is the same entry.
-    trained_with, current = with_current_names(trained_with), with_current_names(run_hyperparams(spec) or {})
+    current = run_hyperparams(spec)
+    trained_with, current = with_current_names(trained_with), current and with_current_names(current)
     if trained_with != current:
-        changed = sorted(key for key in {*trained_with, *current} if trained_with.get(key) != current.get(key))
+        now = current or {}
+        changed = sorted(key for key in {*trained_with, *now} if trained_with.get(key) != now.get(key))
         raise UsageError(
             f"{run_dir} was trained with another {spec.algo} config for {spec.env_id} than its yml file holds now "
-            f"(changed: {', '.join(changed) or 'the entry is gone'}): move the folder away to run it with the "
-            "current config, or give the config it ran with"
+            f"(changed: {', '.join(changed) or 'the entry is gone'}): {remedy}"
         )
 
 

@@ -175,7 +175,7 @@ def train_walker(
     spec = RunSpec("hmfp", env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, config=str(hyperparams))
     spec = dataclasses.replace(spec, eval_envs=eval_envs)
     if previous is not None:
-        check_same_config(output, spec)
+        check_same_config(output, spec, "--overwrite starts afresh with it, or give the config it ran with")
     run = Run(
         spec,
         output,

@@ -239,9 +239,9 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
     folder.mkdir(parents=True, exist_ok=True)
     meta_path = folder / "meta.json"
     with folder_lock(folder):
-        meta = json.loads(meta_path.read_text()) if meta_path.exists() else {"commands": []}
-        meta["protocol"] = check_protocol(folder, specs, meta)  # inside the lock: another command may have just written it
-        meta["commands"].append(entry)
+        meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+        meta.setdefault("protocol", check_protocol(folder, specs, meta or None))  # in the lock: another may have written it
+        meta.setdefault("commands", []).append(entry)
         meta["runs"] = sorted(set(meta.get("runs", [])) | {s.name for s in specs})
         write_json_atomically(meta_path, meta)  # atomically: a kill here leaves the previous meta.json
     return meta
