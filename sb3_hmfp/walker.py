@@ -14,7 +14,6 @@ checkpointed by SB3's callbacks.
 """
 
 import argparse
-import dataclasses
 import json
 import pathlib
 import shutil
@@ -172,8 +171,17 @@ def train_walker(
 
     # One run as the benchmark's are: the model and envs from rl-zoo's ExperimentManager, SB3's evaluation and
     # checkpoint callbacks, resumed from the newest complete checkpoint (read once, here) unless its entry changed.
-    spec = RunSpec("hmfp", env_id, seed, n_timesteps, eval_freq, eval_episodes, final_eval_episodes, config=str(hyperparams))
-    spec = dataclasses.replace(spec, eval_envs=eval_envs)
+    spec = RunSpec(
+        "hmfp",
+        env_id,
+        seed,
+        n_timesteps,
+        eval_freq,
+        eval_episodes,
+        final_eval_episodes,
+        config=str(hyperparams),
+        eval_envs=eval_envs,
+    )
     if previous is not None:
         check_same_config(output, spec, "--overwrite starts afresh with it, or give the config it ran with")
     run = Run(

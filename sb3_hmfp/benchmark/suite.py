@@ -20,8 +20,9 @@ from sb3_hmfp.run import RunSpec, check_resumable, is_finished, train_run
 from sb3_hmfp.zoo.cli import check_algo, check_config_entry, config_path
 
 #: What must be the same for two commands to share a results folder (budget, algos and seeds may grow).
-PROTOCOL_KEYS = ("env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold", "config")
-PROTOCOL_KEYS += ("max_episodes", "eval_minutes")
+PROTOCOL_KEYS = (
+    "env_id", "eval_freq", "eval_episodes", "final_eval_episodes", "threshold", "config", "max_episodes", "eval_minutes"
+)  # fmt: skip
 
 #: First-evaluation thresholds for time-to-threshold ("solved" levels; Pendulum's is a common target).
 THRESHOLDS = {
@@ -152,8 +153,10 @@ def make_specs(
         ``eval_minutes``, ``eval_envs``)
     """
     check_env(env_id, [])
-    counts = {"--n-timesteps": n_timesteps, "--eval-freq": eval_freq, "--eval-episodes": eval_episodes}
-    counts |= {"--final-eval-episodes": final_eval_episodes, "--eval-envs": options.get("eval_envs", 1)}
+    counts = {
+        "--n-timesteps": n_timesteps, "--eval-freq": eval_freq, "--eval-episodes": eval_episodes,
+        "--final-eval-episodes": final_eval_episodes, "--eval-envs": options.get("eval_envs", 1),
+    }  # fmt: skip
     for flag, value in counts.items():
         check_positive(flag, value, allow_none=False)
     units = {"max_episodes": "training episodes", "time_budget": "training minutes", "eval_minutes": "training minutes"}
@@ -232,15 +235,20 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
 
     :raises UsageError: when the folder holds a benchmark made under another protocol
     """
-    entry = {"command": command, "date": time.strftime("%Y-%m-%d %H:%M:%S %Z")}
-    entry["machine"] = machine_info()  # seconds of speed probes: measured before the lock is taken
-    entry |= {"algos": sorted({s.algo for s in specs}), "seeds": sorted({s.seed for s in specs})}
-    entry |= {"n_timesteps": specs[0].n_timesteps, "time_budget": specs[0].time_budget}
+    entry = {
+        "command": command,
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "machine": machine_info(),  # seconds of speed probes: measured before the lock is taken
+        "algos": sorted({s.algo for s in specs}),
+        "seeds": sorted({s.seed for s in specs}),
+        "n_timesteps": specs[0].n_timesteps,
+        "time_budget": specs[0].time_budget,
+    }
     folder.mkdir(parents=True, exist_ok=True)
     meta_path = folder / "meta.json"
     with folder_lock(folder):
         meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
-        meta.setdefault("protocol", check_protocol(folder, specs, meta or None))  # in the lock: another may have written it
+        meta.setdefault("protocol", check_protocol(folder, specs, meta))  # in the lock: another may have written it
         meta.setdefault("commands", []).append(entry)
         meta["runs"] = sorted(set(meta.get("runs", [])) | {s.name for s in specs})
         write_json_atomically(meta_path, meta)  # atomically: a kill here leaves the previous meta.json
