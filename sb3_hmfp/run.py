@@ -227,16 +227,11 @@ def has_checkpoint(run_dir: pathlib.Path, algo: str | None = None) -> bool:
     return bool(complete_checkpoints(run_dir / "checkpoints", algo or run_dir.name.rsplit("_seed", 1)[0]))
 
 
-def _experiment(spec: RunSpec, run_dir: pathlib.Path, entry_name: str | None, entries: dict, **options):
+def _experiment(spec: RunSpec, run_dir: pathlib.Path, **options):
     from sb3_hmfp.config import DEFAULT_HYPERPARAMS
     from sb3_hmfp.zoo.experiment import experiment_manager
 
     config = (spec.config or str(DEFAULT_HYPERPARAMS)) if spec.algo == "hmfp" else None
-    if entry_name not in (None, spec.env_id, "default"):
-        # An earlier version's entry (rl-zoo's HalfCheetah-v4 for HalfCheetah-v5), unchanged, under this env's name,
-        # which is the one ExperimentManager looks up (JSON, which is YAML).
-        config = str(run_dir / "config.yml")
-        write_json_atomically(run_dir / "config.yml", {spec.env_id: entries[entry_name]})
     return experiment_manager(
         argparse.Namespace(**dataclasses.asdict(spec), hyperparams=config),
         spec.algo,
@@ -314,7 +309,7 @@ class Run:
         # A run resumed from a checkpoint made before wall-clock was recorded has none (None), not a partial figure.
         self.wall_before = self.state.get("wall_seconds", 0.0 if previous is None else None)
         options = dict(tensorboard_log=tensorboard_log, verbose=verbose, device=device)
-        self.experiment = _experiment(spec, run_dir, entry_name, entries, **options)
+        self.experiment = _experiment(spec, run_dir, **options)
         self.model = setup(self.experiment)
         self.resumed = previous is not None
         if previous is not None:

@@ -1,5 +1,7 @@
 """
-rl-zoo's ``train`` command with HMFP registered: ``python -m sb3_hmfp.train --algo hmfp --env BipedalWalker-v3``.
+rl-zoo's ``train`` command over the run module's :class:`~sb3_hmfp.zoo.experiment.ZooExperiment` (the
+``ExperimentManager`` the main job and the benchmark build their runs with):
+``python -m sb3_hmfp.train --algo hmfp --env BipedalWalker-v3``.
 
 Every ``rl_zoo3.train`` flag works. ``--algo hmfp`` reads ``hyperparams/hmfp.yml`` unless ``-conf`` is
 given; ``--algo ppo|ddpg|td3|sac|...`` read the configs shipped with rl_zoo3. A sweep (``-optimize``)
@@ -19,8 +21,10 @@ def main(argv: list[str] | None = None) -> None:
     from sb3_hmfp.zoo.cli import command_line, hide_password, prepare_train_args
 
     argv = command_line(prepare_train_args, argv)
+    import rl_zoo3.train
     import torch as th
-    from rl_zoo3.train import train
+
+    from sb3_hmfp.zoo.experiment import ZooExperiment
 
     if "--num-threads" not in argv:
         th.set_num_threads(1)  # fastest on CPU for these small networks; rl-zoo's flag overrides
@@ -42,8 +46,10 @@ def main(argv: list[str] | None = None) -> None:
         signal.default_int_handler(signum, frame)
 
     previous = signal.signal(signal.SIGINT, on_interrupt)
+    # rl-zoo's train() builds the ExperimentManager its module names: ours.
+    rl_zoo_manager, rl_zoo3.train.ExperimentManager = rl_zoo3.train.ExperimentManager, ZooExperiment
     try:
-        train()
+        rl_zoo3.train.train()
     except ValueError as error:  # HMFP's own check of a hyperparameter (-params n_steps:0): its one line
         if not str(error).startswith("HMFP"):
             raise
@@ -52,6 +58,7 @@ def main(argv: list[str] | None = None) -> None:
         interrupted.append(signal.SIGINT)
     finally:
         signal.signal(signal.SIGINT, previous)
+        rl_zoo3.train.ExperimentManager = rl_zoo_manager
     if interrupted:
         raise SystemExit("interrupted: rl-zoo kept what was done (the model so far; a sweep, its finished trials)")
 

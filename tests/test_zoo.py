@@ -121,6 +121,41 @@ def test_ppo_still_runs_with_rl_zoo_config(tmp_path, monkeypatch):
     assert (tmp_path / "logs" / "ppo" / "Pendulum-v1_1" / "Pendulum-v1.zip").exists()
 
 
+def test_train_evaluates_on_the_env_kwargs_of_its_entry(tmp_path, monkeypatch):
+    """rl-zoo's own train gives its evaluation envs the command line's env_kwargs only, not the entry's."""
+    import numpy as np
+
+    from sb3_hmfp.config import DEFAULT_HYPERPARAMS
+
+    monkeypatch.chdir(tmp_path)
+    entries = yaml.safe_load(DEFAULT_HYPERPARAMS.read_text())
+    entries["Pendulum-v1"]["env_kwargs"] = {"max_episode_steps": 50}
+    (tmp_path / "hmfp.yml").write_text(yaml.safe_dump(entries))
+    train_main(TINY_TRAIN + ["-conf", "hmfp.yml", "--eval-freq", "512", "--eval-episodes", "2"])
+    lengths = np.load(tmp_path / "logs" / "hmfp" / "Pendulum-v1_1" / "evaluations.npz")["ep_lengths"]
+    assert lengths.shape == (2, 2) and (lengths == 50).all()  # Pendulum's own episodes last 200 steps
+
+
+def test_train_starts_a_new_runs_statistics_afresh_whatever_the_working_directory_holds(tmp_path, monkeypatch):
+    """Without a trained agent, rl-zoo's own train loads <env>/vecnormalize.pkl from the working directory."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "Pendulum-v1").mkdir()
+    (tmp_path / "Pendulum-v1" / "vecnormalize.pkl").write_bytes(b"another run's statistics")
+    train_main(TINY_TRAIN)
+    assert (tmp_path / "logs" / "hmfp" / "Pendulum-v1_1" / "Pendulum-v1" / "vecnormalize.pkl").exists()
+
+
+def test_train_takes_the_earlier_versions_entry_for_an_env_without_its_own_and_says_so(tmp_path, monkeypatch, capsys):
+    """As the benchmark does: rl-zoo names its MuJoCo entries for the v4 envs, and its own train refuses v5."""
+    monkeypatch.chdir(tmp_path)
+    entry = {"n_timesteps": 1000, "policy": "MlpPolicy", "n_envs": 1, "n_steps": 64, "gamma": 0.5}
+    (tmp_path / "ppo.yml").write_text(yaml.safe_dump({"Pendulum-v0": entry, "Pendulum-v2": dict(entry, gamma=0.9)}))
+    train_main(["--algo", "ppo", "--env", "Pendulum-v1", "-n", "128", "-f", "logs", "-conf", "ppo.yml"])
+    assert "ppo.yml has no Pendulum-v1 entry: ppo trains with its Pendulum-v0 entry, unchanged" in capsys.readouterr().out
+    saved = yaml.unsafe_load((tmp_path / "logs" / "ppo" / "Pendulum-v1_1" / "Pendulum-v1" / "config.yml").read_text())
+    assert dict(saved)["gamma"] == 0.5
+
+
 def test_tiny_sweep_without_storage_keeps_its_trials_in_a_journal_file(tmp_path):
     subprocess.run(SWEEP + ["--n-trials", "2"], cwd=tmp_path, check=True, capture_output=True, timeout=300)
     journal = tmp_path / "logs" / "optuna" / "hmfp_Pendulum-v1.log"
@@ -397,13 +432,9 @@ def test_workers_racing_to_create_the_schema_all_succeed():
 
 
 def test_hmfp_learning_rates_take_rl_zoo_linear_schedules():
-    from rl_zoo3.exp_manager import ExperimentManager
+    from sb3_hmfp.zoo.experiment import ZooExperiment
 
-    from sb3_hmfp.zoo.registration import register
-
-    register()
-    register()  # idempotent: the conversion is not stacked
-    hyperparams = ExperimentManager._preprocess_schedules(
+    hyperparams = ZooExperiment._preprocess_schedules(
         {"learning_rate": "lin_3e-4", "actor_learning_rate": "lin_1e-4", "critic_learning_rate": 1e-3}
     )
     assert hyperparams["learning_rate"](0.5) == pytest.approx(1.5e-4)
@@ -412,7 +443,7 @@ def test_hmfp_learning_rates_take_rl_zoo_linear_schedules():
     model = HMFP("MlpPolicy", "Pendulum-v1", n_steps=64, **hyperparams)
     assert model.actor_lr_schedule(0.25) == pytest.approx(2.5e-5)
     with pytest.raises(ValueError, match="actor_learning_rate: 'exp_1e-4'"):
-        ExperimentManager._preprocess_schedules({"actor_learning_rate": "exp_1e-4"})
+        ZooExperiment._preprocess_schedules({"actor_learning_rate": "exp_1e-4"})
 
 
 @pytest.mark.parametrize(

@@ -1,9 +1,9 @@
 """
 Checks and defaults in front of rl-zoo's own ``train`` / ``enjoy`` commands.
 
-rl-zoo does the work (``ExperimentManager``, callbacks, Optuna); this module only makes ``--algo hmfp``
-known, points it at the project's ``hyperparams/hmfp.yml``, gives sweeps a persistent storage by
-default, and turns rl-zoo's deep tracebacks on bad input into one clear line.
+rl-zoo does the work (its ``ExperimentManager`` as :class:`~sb3_hmfp.zoo.experiment.ZooExperiment`, callbacks,
+Optuna); this module only makes ``--algo hmfp`` known, points it at the project's ``hyperparams/hmfp.yml``, gives
+sweeps a persistent storage by default, and turns rl-zoo's deep tracebacks on bad input into one clear line.
 """
 
 import argparse
@@ -312,7 +312,7 @@ def prepare_train_args(argv: list[str]) -> list[str]:
     check_log_folder("-f/--log-folder", args.log_folder)
     path = config_path(args.algo, args.conf_file)
     if path is not None:
-        check_config_entry(path, args.env)
+        check_config_entry(path, args.env, earlier_version=True)
     check_algo_fits_env("--algo", args.algo, args.env)
     argv = list(argv)
     if args.algo == ALGO_NAME and args.conf_file is None:

@@ -1,7 +1,80 @@
-"""The one way a run builds its model and envs from an rl-zoo style config: rl-zoo's ``ExperimentManager``."""
+"""
+The one way every entry point builds a run's model and envs from an rl-zoo style config: :class:`ZooExperiment`,
+rl-zoo's ``ExperimentManager`` with HMFP known and three of its traps closed. ``python -m sb3_hmfp.train`` runs
+rl-zoo's own ``train`` over it; :class:`sb3_hmfp.run.Run` (the main job, the benchmark and its workers) builds one
+per run with :func:`experiment_manager`.
+"""
 
 import argparse
+import os
 import pathlib
+import tempfile
+from typing import Any
+
+import yaml
+from rl_zoo3.exp_manager import ExperimentManager
+from stable_baselines3.common.vec_env import VecEnv
+
+from sb3_hmfp.zoo.registration import preprocess_hmfp_schedules, register
+
+
+class ZooExperiment(ExperimentManager):
+    """
+    rl-zoo's ``ExperimentManager`` (same arguments), with HMFP registered (its own learning rates take rl-zoo's
+    ``lin_<x>`` schedules) and:
+
+    - evaluation envs take the entry's ``env_kwargs`` unless the command line gives their own (rl-zoo gives them
+      the command line's ``env_kwargs`` only), so that a run, or a sweep's trial, is evaluated on the env it trains on;
+    - a new run's ``VecNormalize`` statistics start fresh (without a trained agent, rl-zoo loads
+      ``<env>/vecnormalize.pkl`` relative to the working directory, which may hold another run's);
+    - a yml config without an entry for the env trains with the entry of its newest earlier version, unchanged, and
+      says so (rl-zoo names its MuJoCo entries for the v4 envs: ``HalfCheetah-v4``'s for ``HalfCheetah-v5``).
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        register()
+        super().__init__(*args, **kwargs)
+
+    @staticmethod
+    def _preprocess_schedules(hyperparams: dict[str, Any]) -> dict[str, Any]:
+        return preprocess_hmfp_schedules(ExperimentManager._preprocess_schedules(hyperparams))
+
+    def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        from sb3_hmfp.checks import read_yml
+        from sb3_hmfp.zoo.cli import config_entry_name
+
+        env_id = self.env_name.gym_id
+        entries = read_yml(self.config) if self.config.endswith((".yml", ".yaml")) else {}
+        name = config_entry_name(entries, env_id, earlier_version=True)
+        if name in (None, env_id, "default"):
+            return super().read_hyperparameters()
+        print(f"{self.config} has no {env_id} entry: {self.algo} trains with its {name} entry, unchanged")
+        config = self.config
+        with tempfile.TemporaryDirectory() as folder:
+            # The earlier version's entry under this env's name, which is the one rl-zoo looks up.
+            self.config = os.path.join(folder, "config.yml")
+            pathlib.Path(self.config).write_text(yaml.safe_dump({env_id: entries[name]}))
+            try:
+                return super().read_hyperparameters()
+            finally:
+                self.config = config
+
+    def _preprocess_hyperparams(self, hyperparams: dict[str, Any]):
+        processed = super()._preprocess_hyperparams(hyperparams)  # sets env_kwargs to the entry's
+        if not self._eval_env_kwargs_args:
+            self.eval_env_kwargs = self.env_kwargs
+        return processed
+
+    def _maybe_normalize(self, env: VecEnv, eval_env: bool) -> VecEnv:
+        if self.continue_training:
+            return super()._maybe_normalize(env, eval_env)
+        # rl-zoo looks for <dirname(trained_agent)>/<env>/vecnormalize.pkl: for a new run, inside a folder that does
+        # not exist, where it finds nothing.
+        trained_agent, self.trained_agent = self.trained_agent, os.path.join(os.devnull, "new-run.zip")
+        try:
+            return super()._maybe_normalize(env, eval_env)
+        finally:
+            self.trained_agent = trained_agent
 
 
 def experiment_manager(
@@ -16,13 +89,12 @@ def experiment_manager(
     tensorboard_log: str = "",
     verbose: int = 0,
     device: str = "auto",
-):
+) -> ZooExperiment:
     """
-    rl-zoo's ``ExperimentManager`` for one run, with HMFP registered, as ``python -m sb3_hmfp.train`` builds it:
-    it reads the config entry (schedules, ``policy_kwargs``, ``normalize``, wrappers, callbacks, ``env_kwargs``,
-    ``frame_stack``), builds the training envs (``setup_experiment``) and evaluation envs (``create_envs``), and
-    the model (:func:`setup`). Its own evaluation and checkpoint callbacks are off: each entry point attaches its
-    own, and the entry's (``callbacks``).
+    The :class:`ZooExperiment` of one run of :class:`sb3_hmfp.run.Run`: it reads the config entry (schedules,
+    ``policy_kwargs``, ``normalize``, wrappers, callbacks, ``env_kwargs``, ``frame_stack``), builds the training envs
+    (``setup_experiment``) and evaluation envs (``create_envs``), and the model (:func:`setup`). Its own evaluation
+    and checkpoint callbacks are off: the run attaches its own, and the entry's (``callbacks``).
 
     :param args: the run's arguments, which rl-zoo writes to ``args.yml`` in its log folder
     :param algo: rl-zoo algorithm name (``hmfp``, ``ppo``, ...)
@@ -37,12 +109,7 @@ def experiment_manager(
     :param verbose: verbosity of the model (and of rl-zoo's messages)
     :param device: torch device of the model
     """
-    from rl_zoo3.exp_manager import ExperimentManager
-
-    from sb3_hmfp.zoo import register
-
-    register()
-    experiment = ExperimentManager(
+    return ZooExperiment(
         args,
         algo,
         env_id,
@@ -58,23 +125,9 @@ def experiment_manager(
         config=None if config is None else str(config),
         log_interval=-1,
     )
-    if not trained_agent:
-        # rl-zoo loads a new run's VecNormalize statistics from <dirname(trained_agent)>/<env>/vecnormalize.pkl when that
-        # file exists: for an empty trained_agent, a path relative to the working directory, which may hold another
-        # run's. Point it inside the run's own log folder, where rl-zoo writes no such file.
-        experiment.trained_agent = str(pathlib.Path(log_folder) / "new-run.zip")
-    return experiment
 
 
-def setup(experiment):
-    """
-    ``experiment.setup_experiment()``: the model on its training envs, the entry read. The evaluation envs that
-    ``create_envs(eval_env=True)`` builds then take the entry's ``env_kwargs`` too (rl-zoo gives them only the
-    command line's), so that a run is evaluated on the env it trains on.
-
-    :return: the model
-    """
+def setup(experiment: ZooExperiment):
+    """``experiment.setup_experiment()``'s model on its training envs, the entry read."""
     model, _ = experiment.setup_experiment()
-    if not experiment.eval_env_kwargs:
-        experiment.eval_env_kwargs = experiment.env_kwargs
     return model

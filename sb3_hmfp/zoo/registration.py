@@ -3,7 +3,6 @@
 from typing import Any
 
 from rl_zoo3 import hyperparams_opt, utils
-from rl_zoo3.exp_manager import ExperimentManager
 
 from sb3_hmfp import HMFP
 from sb3_hmfp.config import parse_schedule
@@ -29,16 +28,8 @@ def preprocess_hmfp_schedules(hyperparams: dict[str, Any]) -> dict[str, Any]:
     return hyperparams
 
 
-def _preprocess_schedules(hyperparams: dict[str, Any]) -> dict[str, Any]:
-    return preprocess_hmfp_schedules(_rl_zoo_preprocess_schedules(hyperparams))
-
-
-_rl_zoo_preprocess_schedules = ExperimentManager._preprocess_schedules
-
-
 def register() -> None:
     """Make ``--algo hmfp`` known to rl-zoo (idempotent)."""
     utils.ALGOS[ALGO_NAME] = HMFP
     hyperparams_opt.HYPERPARAMS_SAMPLER[ALGO_NAME] = sample_hmfp_params
     hyperparams_opt.HYPERPARAMS_CONVERTER[ALGO_NAME] = convert_hmfp_params
-    ExperimentManager._preprocess_schedules = staticmethod(_preprocess_schedules)  # type: ignore[method-assign]
