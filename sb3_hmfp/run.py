@@ -18,7 +18,7 @@ Layout of a run folder::
     <run>/progress.json                                                            (for a progress display)
     <run>/episodes.csv, curve.csv                                  (the curves so far, at every checkpoint)
     <run>/result.json                                                              (once finished)
-    <run>/zoo/                                              (rl-zoo's log folder: monitor files, the entry)
+    <run>/zoo/                     (rl-zoo's log folder: monitor files, the entry; once finished, the last model)
 """
 
 import argparse
@@ -233,7 +233,8 @@ def _experiment(spec: RunSpec, run_dir: pathlib.Path, **options):
 
     config = (spec.config or str(DEFAULT_HYPERPARAMS)) if spec.algo == "hmfp" else None
     return experiment_manager(
-        argparse.Namespace(**dataclasses.asdict(spec), hyperparams=config),
+        # args.yml as rl-zoo's train writes it, as far as rl-zoo's enjoy reads it (no command-line env_kwargs).
+        argparse.Namespace(**dataclasses.asdict(spec), hyperparams=config, env_kwargs=None),
         spec.algo,
         spec.env_id,
         run_dir / "zoo",
@@ -476,6 +477,9 @@ class Run:
             "config_entry": state.get("config_entry"),
         }
         result["wall_seconds"] = self.wall_seconds()
+        # The last model in rl-zoo's layout too (<run>/zoo/<algo>/<env>_<n>/<env>.zip, its statistics beside its
+        # config), which rl-zoo's enjoy and record_video read: python -m sb3_hmfp.enjoy ... -f <run>/zoo
+        self.experiment.save_trained_model(model)
         # curve.csv and episodes.csv: written by the last save_checkpoint()
         write_json_atomically(self.run_dir / "result.json", result)
         self.progress("finished")

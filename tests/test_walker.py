@@ -74,6 +74,20 @@ def test_trains_evaluates_saves_and_resumes(tmp_path, tiny_config, capsys):
     assert [path.relative_to(output / "tb").as_posix() for path in (output / "tb").glob("*/*")] == ["Pendulum-v1/HMFP_1"]
 
 
+def test_enjoy_plays_a_finished_run_from_its_zoo_folder(tmp_path, tiny_config, capsys):
+    """A run's last model is saved in rl-zoo's layout too, where rl-zoo's enjoy and record_video read it."""
+    from sb3_hmfp.enjoy import main as enjoy_main
+
+    output = tmp_path / "run"
+    train_walker(output, "Pendulum-v1", hyperparams=tiny_config, eval_freq=256, final_eval_episodes=1, progress_bar=False)
+    (saved,) = (output / "zoo").glob("hmfp/Pendulum-v1_*/Pendulum-v1.zip")
+    assert HMFP.load(saved).num_timesteps == 512
+    assert (saved.parent / "Pendulum-v1" / "vecnormalize.pkl").exists()
+    capsys.readouterr()
+    enjoy_main(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", str(output / "zoo"), "--no-render", "-n", "400"])
+    assert "Mean reward:" in capsys.readouterr().out
+
+
 def test_the_entrys_callbacks_run(tmp_path, tiny_config):
     entries = yaml.safe_load(tiny_config.read_text())
     stop = {"stable_baselines3.common.callbacks.StopTrainingOnMaxEpisodes": dict(max_episodes=1)}

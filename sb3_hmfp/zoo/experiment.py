@@ -60,8 +60,8 @@ class ZooExperiment(ExperimentManager):
                 self.config = config
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]):
-        processed = super()._preprocess_hyperparams(hyperparams)  # sets env_kwargs to the entry's
-        if not self._eval_env_kwargs_args:
+        processed = super()._preprocess_hyperparams(hyperparams)  # sets env_kwargs to the entry's, if it has them
+        if not self.eval_env_kwargs:  # none on the command line (nor the command line's env_kwargs)
             self.eval_env_kwargs = self.env_kwargs
         return processed
 
