@@ -478,7 +478,7 @@ class Run:
         }
         result["wall_seconds"] = self.wall_seconds()
         # The last model in rl-zoo's layout too (<run>/zoo/<algo>/<env>_<n>/<env>.zip, its statistics beside its
-        # config), which rl-zoo's enjoy and record_video read: python -m sb3_hmfp.enjoy ... -f <run>/zoo
+        # config), which rl-zoo's enjoy and record_video read: python -m sb3_hmfp.enjoy ... -f <run>
         self.experiment.save_trained_model(model)
         # curve.csv and episodes.csv: written by the last save_checkpoint()
         write_json_atomically(self.run_dir / "result.json", result)

@@ -8,7 +8,7 @@ Writes ``<output>/<name>.zip`` (the model; ``<name>`` is ``hmfp_<env>`` unless `
 statistics every ``--save-freq`` steps; ``--resume`` continues from the newest complete one), ``<output>/eval/``
 (``EvalCallback``'s ``evaluations.npz``), ``<output>/best/`` (the best-evaluated model with its statistics),
 TensorBoard logs in ``<output>/tb``, rl-zoo's log folder ``<output>/zoo`` (monitor files, the entry as read, and
-the last model in rl-zoo's layout, which ``python -m sb3_hmfp.enjoy --algo hmfp --env <env> -f <output>/zoo`` plays)
+the last model in rl-zoo's layout, which ``python -m sb3_hmfp.enjoy --algo hmfp --env <env> -f <output>`` plays)
 and the run's ``result.json``, ``curve.csv`` and ``episodes.csv``. The run is a :class:`sb3_hmfp.run.Run`, as each
 of the benchmark's is: its model and envs built from the config entry by the ``ExperimentManager`` that ``train``
 uses too (:class:`sb3_hmfp.zoo.experiment.ZooExperiment`), evaluated and checkpointed by SB3's callbacks.

@@ -84,8 +84,9 @@ def test_enjoy_plays_a_finished_run_from_its_zoo_folder(tmp_path, tiny_config, c
     assert HMFP.load(saved).num_timesteps == 512
     assert (saved.parent / "Pendulum-v1" / "vecnormalize.pkl").exists()
     capsys.readouterr()
-    enjoy_main(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", str(output / "zoo"), "--no-render", "-n", "400"])
-    assert "Mean reward:" in capsys.readouterr().out
+    for folder in (output / "zoo", output):  # the run's own folder stands for its zoo folder
+        enjoy_main(["--algo", "hmfp", "--env", "Pendulum-v1", "-f", str(folder), "--no-render", "-n", "400"])
+        assert "Mean reward:" in capsys.readouterr().out
 
 
 def test_the_entrys_callbacks_run(tmp_path, tiny_config):

@@ -342,7 +342,11 @@ def given(short: str, long: str, argv: list[str]) -> bool:
 
 
 def prepare_enjoy_args(argv: list[str]) -> list[str]:
-    """Check ``rl_zoo3.enjoy`` arguments (algorithm and env names, the log folder and the run it names)."""
+    """
+    Check ``rl_zoo3.enjoy`` arguments (algorithm and env names, the log folder and the run it names); a ``-f`` naming
+    the folder of a run of the main job or the benchmark becomes its ``zoo`` folder, where the run keeps its last
+    model in rl-zoo's layout.
+    """
     register()
     if any(flag in argv for flag in ("-h", "--help")):
         return argv
@@ -352,13 +356,21 @@ def prepare_enjoy_args(argv: list[str]) -> list[str]:
     parser.add_argument("--gym-packages", nargs="+", default=[])
     parser.add_argument("-f", "--folder", default="rl-trained-agents")
     parser.add_argument("--exp-id", type=int, default=0)
+    argv = split_equals(argv)
     try:
-        args, _ = parser.parse_known_args(split_equals(argv))
+        args, _ = parser.parse_known_args(argv)
     except SystemExit:
         raise UsageError("bad arguments (see --help)") from None
     check_algo(args.algo)
     check_env(args.env, args.gym_packages)
     check_log_folder("-f/--folder", args.folder)
+    run_zoo = pathlib.Path(args.folder) / "zoo"  # a run of the main job or the benchmark (sb3_hmfp.run)
+    if (
+        given("-f", "--folder", argv)
+        and (run_zoo / args.algo).is_dir()
+        and not (pathlib.Path(args.folder) / args.algo).is_dir()
+    ):
+        argv[argv.index(args.folder)] = args.folder = str(run_zoo)
     runs = pathlib.Path(args.folder) / args.algo
     found = sorted(runs.glob(f"{args.env}_*")) if runs.is_dir() else []
     if args.exp_id == 0 and not found and pathlib.Path(args.folder).is_dir() and args.folder != "rl-trained-agents":
