@@ -104,6 +104,8 @@ class RunCheckpointCallback(CheckpointCallback):
         evaluations...), asked for at each save
     :param keep: how many complete checkpoints to keep (>= 1)
     :param name_prefix: file-name prefix, as for ``CheckpointCallback``
+    :param keep_models: of an older checkpoint, keep the model (as SB3's ``CheckpointCallback`` keeps every one),
+        deleting the rest (replay buffer, statistics, manifest: no longer a checkpoint to resume from)
     """
 
     def __init__(
@@ -113,6 +115,7 @@ class RunCheckpointCallback(CheckpointCallback):
         state: Callable[[], dict] | None = None,
         keep: int = 3,
         name_prefix: str = "hmfp",
+        keep_models: bool = False,
     ):
         super().__init__(
             max(save_freq, 1), save_path, name_prefix=name_prefix, save_replay_buffer=True, save_vecnormalize=True
@@ -120,7 +123,7 @@ class RunCheckpointCallback(CheckpointCallback):
         self.periodic = save_freq > 0
         self.saved_at: int | None = None  # the step count of the last checkpoint this callback saved
         self.state = state
-        self.keep = keep
+        self.keep, self.keep_models = keep, keep_models
 
     def _on_step(self) -> bool:
         # A step already checkpointed (after its evaluation) is not saved a second time.
@@ -148,8 +151,27 @@ class RunCheckpointCallback(CheckpointCallback):
         for steps in complete_checkpoints(folder, self.name_prefix)[self.keep :]:
             # The manifest first: a kill midway leaves an unmarked (incomplete) checkpoint, never a marked one
             # whose files are gone.
-            for path in reversed(checkpoint_files(folder, self.name_prefix, steps)):
+            model, *others = checkpoint_files(folder, self.name_prefix, steps)
+            for path in reversed(others if self.keep_models else [model, *others]):
                 path.unlink(missing_ok=True)
+
+
+def restore_evaluations(callback: EvalCallback, steps: int) -> None:
+    """
+    Give ``callback``, on resume from the checkpoint at ``steps``, the evaluation history up to it from its
+    ``evaluations.npz`` (those after it are of work being redone, and SB3 would otherwise overwrite the file with
+    the new evaluations only) and the best mean return recorded, so that its best model is replaced only by a better
+    one.
+    """
+    if callback.log_path is None or not pathlib.Path(callback.log_path + ".npz").exists():
+        return
+    with np.load(callback.log_path + ".npz") as history:
+        keep = history["timesteps"] <= steps
+        callback.evaluations_timesteps = history["timesteps"][keep].tolist()
+        callback.evaluations_results = history["results"][keep].tolist()
+        callback.evaluations_length = history["ep_lengths"][keep].tolist()
+        if len(history["results"]):  # every evaluation recorded: the best model on disk may be a later one's
+            callback.best_mean_reward = float(np.max(np.mean(history["results"], axis=1)))
 
 
 class RunEvalCallback(EvalCallback):
@@ -220,14 +242,7 @@ class RunEvalCallback(EvalCallback):
         it are of work being redone) and the best so far (``best.json``, else the history's best), so that the best
         model is replaced only by a better one.
         """
-        if pathlib.Path(self.log_path + ".npz").exists():
-            with np.load(self.log_path + ".npz") as history:
-                keep = history["timesteps"] <= steps
-                self.evaluations_timesteps = history["timesteps"][keep].tolist()
-                self.evaluations_results = history["results"][keep].tolist()
-                self.evaluations_length = history["ep_lengths"][keep].tolist()
-                if len(history["results"]):
-                    self.best_mean_reward = float(np.max(np.mean(history["results"], axis=1)))
+        restore_evaluations(self, steps)
         best = read_best(self.best_folder) if self.best_folder is not None else None
         if best is not None:
             self.best_mean_reward = best["mean_return"]

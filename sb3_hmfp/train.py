@@ -3,24 +3,36 @@ rl-zoo's ``train`` command over the run module's :class:`~sb3_hmfp.zoo.experimen
 ``ExperimentManager`` the main job and the benchmark build their runs with):
 ``python -m sb3_hmfp.train --algo hmfp --env BipedalWalker-v3``.
 
-Every ``rl_zoo3.train`` flag works. ``--algo hmfp`` reads ``hyperparams/hmfp.yml`` unless ``-conf`` is
-given; ``--algo ppo|ddpg|td3|sac|...`` read the configs shipped with rl_zoo3. A sweep (``-optimize``)
-without ``--storage`` keeps its study in an Optuna journal file, ``<log-folder>/optuna/<algo>_<env>.log``,
-under the study name ``<algo>_<env>``, so that running the same command again continues it.
+Every ``rl_zoo3.train`` flag works. ``--save-freq`` checkpoints are the run layer's (model, replay buffer
+and VecNormalize statistics, then a manifest that marks them complete); ``--resume`` continues the newest run
+of the algorithm on the env from its newest complete checkpoint to its budget, after a kill at any instant.
+``--algo hmfp`` reads ``hyperparams/hmfp.yml`` unless ``-conf`` is given; ``--algo ppo|ddpg|td3|sac|...``
+read the configs shipped with rl_zoo3. A sweep (``-optimize``) without ``--storage`` keeps its study in an
+Optuna journal file, ``<log-folder>/optuna/<algo>_<env>.log``, under the study name ``<algo>_<env>``, so that
+running the same command again continues it.
 """
 
+import functools
 import signal
 import sys
 from typing import Any
 
-from sb3_hmfp.checks import require_zoo
+from sb3_hmfp.checks import UsageError, require_zoo
 
 
 def main(argv: list[str] | None = None) -> None:
     require_zoo("python -m sb3_hmfp.train")
-    from sb3_hmfp.zoo.cli import command_line, hide_password, prepare_train_args
+    from sb3_hmfp.zoo.cli import command_line, hide_password, prepare_train_args, train_resume_point
 
     argv = command_line(prepare_train_args, argv)
+    resume = None
+    if "--resume" in argv:
+        argv.remove("--resume")
+        folder, steps = command_line(train_resume_point, argv)
+        if steps is None:
+            print(f"{folder} is finished: nothing to resume")
+            return
+        resume = (folder, steps)
     import rl_zoo3.train
     import torch as th
 
@@ -47,12 +59,15 @@ def main(argv: list[str] | None = None) -> None:
 
     previous = signal.signal(signal.SIGINT, on_interrupt)
     # rl-zoo's train() builds the ExperimentManager its module names: ours.
-    rl_zoo_manager, rl_zoo3.train.ExperimentManager = rl_zoo3.train.ExperimentManager, ZooExperiment
+    manager = ZooExperiment if resume is None else functools.partial(ZooExperiment, resume=resume)
+    rl_zoo_manager, rl_zoo3.train.ExperimentManager = rl_zoo3.train.ExperimentManager, manager
     try:
         rl_zoo3.train.train()
     except ValueError as error:  # HMFP's own check of a hyperparameter (-params n_steps:0): its one line
         if not str(error).startswith("HMFP"):
             raise
+        raise SystemExit(f"error: {error}") from None
+    except UsageError as error:  # a resumed run's changed config
         raise SystemExit(f"error: {error}") from None
     except KeyboardInterrupt:
         interrupted.append(signal.SIGINT)

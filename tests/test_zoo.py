@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import optuna
 import pytest
 import yaml
@@ -113,6 +114,71 @@ def test_train_writes_rl_zoo_layout_enjoy_evaluates_and_i_continues(tmp_path, mo
     assert "Loading replay buffer" in capsys.readouterr().out
     continued = HMFP.load(tmp_path / "logs" / "hmfp" / "Pendulum-v1_2" / "Pendulum-v1.zip")
     assert continued._n_critic_updates > first._n_critic_updates
+
+
+def test_train_killed_at_a_checkpoint_resumes_from_it_to_its_budget_and_then_is_finished(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    command = [a if a != "1024" else "4096" for a in TINY_TRAIN] + ["--save-freq", "1024", "--eval-freq", "1024"]
+    command += ["--eval-episodes", "1", "--save-replay-buffer"]
+    run = tmp_path / "logs" / "hmfp" / "Pendulum-v1_1"
+    process = subprocess.Popen([sys.executable, "-m", "sb3_hmfp.train", *command], stdout=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while not (run / "rl_model_2048_steps.json").exists() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    process.kill()
+    assert process.wait() != 0 and not (run / "Pendulum-v1.zip").exists(), "killed before the end"
+    checkpoint = sorted(int(path.name.split("_")[2]) for path in run.glob("rl_model_*_steps.json"))[-1]
+    # The run layer's checkpoint: model, replay buffer and statistics, marked complete by its manifest.
+    for name in ["rl_model_{}_steps.zip", "rl_model_replay_buffer_{}_steps.pkl", "rl_model_vecnormalize_{}_steps.pkl"]:
+        assert (run / name.format(checkpoint)).exists(), name
+    episodes_before = len((run / "0.monitor.csv").read_text().splitlines())
+
+    capsys.readouterr()
+    train_main([*command, "--resume"])
+    resumed = f"Resuming from logs/hmfp/Pendulum-v1_1/rl_model_{checkpoint}_steps.zip ({checkpoint} steps of 4096)"
+    assert resumed in capsys.readouterr().out
+    assert not (tmp_path / "logs" / "hmfp" / "Pendulum-v1_2").exists(), "the same run goes on"
+    model = HMFP.load(run / "Pendulum-v1.zip")
+    assert model.num_timesteps == 4096
+    # Its replay buffer went on from the checkpoint's, rather than starting empty: every step of the 4 envs is in it.
+    model.load_replay_buffer(run / "replay_buffer.pkl")
+    assert model.replay_buffer.size() * model.n_envs == 4096
+    with np.load(run / "evaluations.npz") as history:
+        assert history["timesteps"].tolist() == [1024, 2048, 3072, 4096], "the evaluations before the kill kept"
+    lines = (run / "0.monitor.csv").read_text().splitlines()
+    assert len(lines) > episodes_before, "the monitor file goes on"
+    assert sum(line.startswith("#") for line in lines) == 1, "one monitor file, appended to"
+
+    # rl-zoo's every checkpoint model (enjoy --load-checkpoint), the replay buffers of the newest 2 only.
+    assert sorted(path.name for path in run.glob("rl_model_[0-9]*_steps.*")) == [
+        "rl_model_1024_steps.zip", "rl_model_2048_steps.zip", "rl_model_3072_steps.json", "rl_model_3072_steps.zip",
+        "rl_model_4096_steps.json", "rl_model_4096_steps.zip",
+    ]  # fmt: skip
+    assert sorted(path.name for path in run.glob("rl_model_replay_buffer_*")) == [
+        "rl_model_replay_buffer_3072_steps.pkl", "rl_model_replay_buffer_4096_steps.pkl"
+    ]  # fmt: skip
+
+    finished = (run / "Pendulum-v1.zip").stat().st_mtime_ns
+    train_main([*command, "--resume"])
+    assert "is finished: nothing to resume" in capsys.readouterr().out
+    assert (run / "Pendulum-v1.zip").stat().st_mtime_ns == finished
+
+
+def test_train_resume_refuses_a_changed_config_and_a_run_without_checkpoints(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    run = tmp_path / "logs" / "hmfp" / "Pendulum-v1_1"
+    with pytest.raises(SystemExit, match="no hmfp run of Pendulum-v1 in logs/hmfp to continue"):
+        train_main([*TINY_TRAIN, "--resume"])
+    train_main([*TINY_TRAIN, "--save-freq", "1024"])
+    (run / "Pendulum-v1.zip").unlink()  # as if killed after its checkpoint
+    config = (run / "Pendulum-v1" / "config.yml").read_text()
+    with pytest.raises(SystemExit, match=r"trained with another config \(changed: n_off_policy_updates\)"):
+        train_main([*TINY_TRAIN[:-3], "n_off_policy_updates:16", "learning_starts:0", "normalize:True", "--resume"])
+    assert (run / "Pendulum-v1" / "config.yml").read_text() == config, "nothing of the run rewritten"
+    for path in run.glob("rl_model_*"):
+        path.unlink()
+    with pytest.raises(SystemExit, match="holds no complete checkpoint to continue from"):
+        train_main([*TINY_TRAIN, "--resume"])
 
 
 def test_ppo_still_runs_with_rl_zoo_config(tmp_path, monkeypatch):

@@ -33,7 +33,7 @@ from sb3_hmfp.hmfp.hyperparameters import RENAMED_PARAMETERS
 from sb3_hmfp.zoo.registration import ALGO_NAME, register
 
 
-def command_line(prepare: Callable[[list[str]], list[str]], argv: list[str] | None) -> list[str]:
+def command_line(prepare: Callable[[list[str]], Any], argv: list[str] | None) -> Any:
     """``prepare(argv)`` (``sys.argv[1:]`` by default), with a ``UsageError`` turned into one line and exit status 1."""
     try:
         return prepare(list(sys.argv[1:] if argv is None else argv))
@@ -295,7 +295,8 @@ def prepare_train_args(argv: list[str]) -> list[str]:
     register()
     if any(flag in argv for flag in ("-h", "--help")):
         print("sb3_hmfp.train: rl-zoo's train, with --algo hmfp; -n/--n-timesteps, when given, must be >= 1 (left out: the")
-        print("config's n_timesteps). rl-zoo's flags:")
+        print("config's n_timesteps); --resume continues the newest run of --algo on --env in -f from its newest complete")
+        print("checkpoint (written every --save-freq steps) to its budget. rl-zoo's flags:")
         return argv
     argv = split_equals(argv)
     try:
@@ -334,6 +335,45 @@ def prepare_train_args(argv: list[str]) -> list[str]:
         if args.study_name is None:
             argv += ["--study-name", f"{args.algo}_{args.env}"]
     return argv
+
+
+def train_resume_point(argv: list[str]) -> tuple[pathlib.Path, int | None]:
+    """
+    The run that ``train --resume`` continues, the newest one of ``--algo`` on ``--env`` in ``-f``, and the step count
+    of its newest complete checkpoint (``sb3_hmfp.checkpoints.resume_point``), from which it goes on to its budget
+    (``-n``, else its config entry's ``n_timesteps``); None for a run whose final model has that budget already.
+
+    :param argv: the arguments as :func:`prepare_train_args` returns them, ``--resume`` left out
+    :raises UsageError: with ``-i`` or a sweep, for no run, or a run without a complete checkpoint
+    """
+    from huggingface_sb3 import EnvironmentName
+    from rl_zoo3.utils import get_latest_run_id
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    from sb3_hmfp.checkpoints import resume_point
+    from sb3_hmfp.checks import read_yml
+
+    args, _ = _train_parser().parse_known_args(argv)
+    if args.trained_agent or args.optimize_hyperparameters or args.algo == "ars":
+        raise UsageError("--resume continues a run of train (not with -i, -optimize or --algo ars)")
+    env_name, runs = EnvironmentName(args.env), pathlib.Path(args.log_folder) / args.algo
+    latest = get_latest_run_id(str(runs), env_name)
+    if latest == 0:
+        raise UsageError(f"--resume: no {args.algo} run of {args.env} in {runs} to continue")
+    folder = runs / f"{env_name}_{latest}"
+    point = resume_point(folder, "rl_model")
+    budget = args.n_timesteps
+    if budget <= 0:
+        entries = read_yml(config_path(args.algo, args.conf_file))
+        budget = int(float(entries[config_entry_name(entries, args.env, earlier_version=True)]["n_timesteps"]))
+    final = folder / f"{env_name}.zip"
+    if final.exists() and load_from_zip_file(final, device="cpu")[0]["num_timesteps"] >= budget:
+        return folder, None
+    if point is None:
+        raise UsageError(
+            f"--resume: {folder} holds no complete checkpoint to continue from (train writes them with --save-freq)"
+        )
+    return folder, point[0]
 
 
 def given(short: str, long: str, argv: list[str]) -> bool:

@@ -1,8 +1,9 @@
 """
 The one way every entry point builds a run's model and envs from an rl-zoo style config: :class:`ZooExperiment`,
-rl-zoo's ``ExperimentManager`` with HMFP known and three of its traps closed. ``python -m sb3_hmfp.train`` runs
-rl-zoo's own ``train`` over it; :class:`sb3_hmfp.run.Run` (the main job, the benchmark and its workers) builds one
-per run with :func:`experiment_manager`.
+rl-zoo's ``ExperimentManager`` with HMFP known, three of its traps closed and the run layer's checkpoints
+(``sb3_hmfp.checkpoints``). ``python -m sb3_hmfp.train`` runs rl-zoo's own ``train`` over it;
+:class:`sb3_hmfp.run.Run` (the main job, the benchmark and its workers) builds one per run with
+:func:`experiment_manager`.
 """
 
 import argparse
@@ -13,6 +14,8 @@ from typing import Any
 
 import yaml
 from rl_zoo3.exp_manager import ExperimentManager
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_hmfp.zoo.registration import preprocess_hmfp_schedules, register
@@ -28,12 +31,27 @@ class ZooExperiment(ExperimentManager):
     - a new run's ``VecNormalize`` statistics start fresh (without a trained agent, rl-zoo loads
       ``<env>/vecnormalize.pkl`` relative to the working directory, which may hold another run's);
     - a yml config without an entry for the env trains with the entry of its newest earlier version, unchanged, and
-      says so (rl-zoo names its MuJoCo entries for the v4 envs: ``HalfCheetah-v4``'s for ``HalfCheetah-v5``).
+      says so (rl-zoo names its MuJoCo entries for the v4 envs: ``HalfCheetah-v4``'s for ``HalfCheetah-v5``);
+    - ``save_freq``'s checkpoints are the run layer's (:class:`~sb3_hmfp.callbacks.RunCheckpointCallback`, in
+      rl-zoo's place and names, ``rl_model_<steps>_steps``): the model, its replay buffer and VecNormalize
+      statistics, flushed to disk, then a manifest that marks the checkpoint complete, so that ``resume`` continues
+      after a kill at any instant; the newest 2 are kept whole, the older ones' models only (rl-zoo keeps every
+      model, for ``enjoy --load-checkpoint``).
+
+    :param resume: continue a run from one of its complete checkpoints (the run's folder, the checkpoint's step
+        count), as :func:`sb3_hmfp.zoo.cli.train_resume_point` finds it: the run keeps its folder (monitor files and
+        ``evaluations.npz`` go on, the older entries kept), refuses a config other than the one it was trained with,
+        and trains what is left of its budget, its step count going on from the checkpoint's (None: a new run, or
+        rl-zoo's ``trained_agent``)
     """
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, resume: tuple[pathlib.Path, int] | None = None, **kwargs: Any) -> None:
         register()
         super().__init__(*args, **kwargs)
+        self.resume = resume
+        if resume is not None:
+            self.save_path = str(resume[0])
+            self.params_path = f"{self.save_path}/{self.env_name}"
 
     @staticmethod
     def _preprocess_schedules(hyperparams: dict[str, Any]) -> dict[str, Any]:
@@ -47,7 +65,7 @@ class ZooExperiment(ExperimentManager):
         entries = read_yml(self.config) if self.config.endswith((".yml", ".yaml")) else {}
         name = config_entry_name(entries, env_id, earlier_version=True)
         if name in (None, env_id, "default"):
-            return super().read_hyperparameters()
+            return self._check_resumed_config(*super().read_hyperparameters())
         print(f"{self.config} has no {env_id} entry: {self.algo} trains with its {name} entry, unchanged")
         config = self.config
         with tempfile.TemporaryDirectory() as folder:
@@ -55,15 +73,84 @@ class ZooExperiment(ExperimentManager):
             self.config = os.path.join(folder, "config.yml")
             pathlib.Path(self.config).write_text(yaml.safe_dump({env_id: entries[name]}))
             try:
-                return super().read_hyperparameters()
+                return self._check_resumed_config(*super().read_hyperparameters())
             finally:
                 self.config = config
+
+    def _check_resumed_config(self, hyperparams: dict[str, Any], saved: dict[str, Any]) -> tuple[dict, dict]:
+        """Refuse to resume a run with another config than the one its ``config.yml`` records (it would mix two)."""
+        from sb3_hmfp.checks import UsageError
+
+        path = pathlib.Path(self.params_path, "config.yml")
+        if self.resume is None or not path.exists():
+            return hyperparams, saved
+        trained_with = dict(yaml.load(path.read_text(), Loader=yaml.UnsafeLoader))
+        current = dict(saved)
+        if trained_with != current:
+            changed = sorted(key for key in {*trained_with, *current} if trained_with.get(key) != current.get(key))
+            raise UsageError(
+                f"{self.save_path} was trained with another config (changed: {', '.join(changed)}): resume it with "
+                "the config and -params it was started with"
+            )
+        return hyperparams, saved
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]):
         processed = super()._preprocess_hyperparams(hyperparams)  # sets env_kwargs to the entry's, if it has them
         if not self.eval_env_kwargs:  # none on the command line (nor the command line's env_kwargs)
             self.eval_env_kwargs = self.env_kwargs
+        if self.resume is not None:  # the monitor files go on (SB3's Monitor would start them afresh)
+            self.monitor_kwargs = {**self.monitor_kwargs, "override_existing": False}
         return processed
+
+    def create_callbacks(self) -> None:
+        """
+        rl-zoo's callbacks, its ``CheckpointCallback`` replaced by the run layer's (in its place and names) and moved
+        after the evaluation: a step that both evaluate and checkpoint is checkpointed with its evaluation recorded,
+        so that a kill between the two makes the evaluation again on resume rather than lose it.
+        """
+        from sb3_hmfp.callbacks import RunCheckpointCallback
+
+        super().create_callbacks()
+        for callback in [c for c in self.callbacks if type(c) is CheckpointCallback]:
+            # rl-zoo keeps every checkpoint's model: so does this one, the replay buffers of the newest 2 only.
+            checkpoint = RunCheckpointCallback(
+                callback.save_freq, callback.save_path, keep=2, name_prefix="rl_model", keep_models=True
+            )
+            checkpoint.verbose = callback.verbose
+            self.callbacks.remove(callback)
+            self.callbacks.append(checkpoint)
+
+    def setup_experiment(self) -> tuple[BaseAlgorithm, dict[str, Any]] | None:
+        """rl-zoo's, and for a resumed run its checkpoint loaded and its evaluation history restored."""
+        from sb3_hmfp.callbacks import restore_evaluations
+        from sb3_hmfp.checkpoints import load_checkpoint
+
+        result = super().setup_experiment()
+        if self.resume is None or result is None:
+            return result
+        model, saved_hyperparams = result
+        folder, steps = self.resume
+        model = load_checkpoint(model, folder, steps, "rl_model")
+        for callback in self.callbacks:
+            if isinstance(callback, EvalCallback):
+                restore_evaluations(callback, steps)
+        print(f"Resuming from {folder}/rl_model_{steps}_steps.zip ({steps} steps of {self.n_timesteps})", flush=True)
+        return model, saved_hyperparams
+
+    def learn(self, model: BaseAlgorithm) -> None:
+        """rl-zoo's; a resumed run trains what is left of its budget, its step count going on from the checkpoint's."""
+        if self.resume is None:
+            return super().learn(model)
+        # rl-zoo's log_interval: -1 SB3's default, below -1 none.
+        kwargs = {} if self.log_interval == -1 else {"log_interval": self.log_interval if self.log_interval > -1 else None}
+        try:
+            model.learn(self.n_timesteps - model.num_timesteps, callback=self.callbacks, reset_num_timesteps=False, **kwargs)
+        except KeyboardInterrupt:  # as rl-zoo: the model so far is saved
+            pass
+        finally:
+            if self.callbacks:
+                self.callbacks[0].on_training_end()
+            model.env.close()
 
     def _maybe_normalize(self, env: VecEnv, eval_env: bool) -> VecEnv:
         if self.continue_training:
