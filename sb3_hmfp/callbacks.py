@@ -95,7 +95,7 @@ class RunCheckpointCallback(CheckpointCallback):
     SB3's ``CheckpointCallback`` (model, replay buffer, VecNormalize statistics) plus what a resumed run needs to
     lose nothing: a manifest ``<prefix>_<steps>_steps.json``, written last and atomically once the checkpoint's
     files are flushed to disk, which marks the checkpoint complete, names its files and holds the run's state; and
-    retention of the newest ``keep`` complete checkpoints (older ones are deleted). The protocol is
+    retention of the newest ``keep`` complete checkpoints (older ones are deleted, or all but their models). The protocol is
     ``sb3_hmfp.checkpoints``'.
 
     :param save_freq: checkpoint every this many calls (env steps of one env); 0: only when :meth:`save` is called
