@@ -67,6 +67,11 @@ def read_yml(path: str | pathlib.Path) -> dict:
     return entries
 
 
+def changed_keys(trained_with: dict, current: dict) -> list[str]:
+    """The keys whose values differ between a run's recorded config entry and the one it would go on with, sorted."""
+    return sorted(key for key in {*trained_with, *current} if trained_with.get(key) != current.get(key))
+
+
 def check_output_folder(flag: str, folder: str | pathlib.Path) -> None:
     """Refuse an output folder that is a file or cannot be written to (created if missing)."""
     folder = pathlib.Path(folder)

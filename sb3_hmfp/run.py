@@ -527,7 +527,7 @@ def check_same_config(
     :param remedy: what the error tells the user to do
     :raises UsageError: naming the run and the changed keys
     """
-    from sb3_hmfp.checks import UsageError
+    from sb3_hmfp.checks import UsageError, changed_keys
     from sb3_hmfp.hmfp.hyperparameters import with_current_names
 
     result = read_result(run_dir)
@@ -538,8 +538,7 @@ def check_same_config(
     current = run_hyperparams(spec)
     trained_with, current = with_current_names(trained_with), current and with_current_names(current)
     if trained_with != current:
-        now = current or {}
-        changed = sorted(key for key in {*trained_with, *now} if trained_with.get(key) != now.get(key))
+        changed = changed_keys(trained_with, current or {})
         raise UsageError(
             f"{run_dir} was trained with another {spec.algo} config for {spec.env_id} than its yml file holds now "
             f"(changed: {', '.join(changed) or 'the entry is gone'}): {remedy}"

@@ -361,7 +361,6 @@ def train_resume_point(argv: list[str]) -> tuple[pathlib.Path, int | None]:
     if latest == 0:
         raise UsageError(f"--resume: no {args.algo} run of {args.env} in {runs} to continue")
     folder = runs / f"{env_name}_{latest}"
-    point = resume_point(folder, "rl_model")
     budget = args.n_timesteps
     if budget <= 0:
         entries = read_yml(config_path(args.algo, args.conf_file))
@@ -369,6 +368,7 @@ def train_resume_point(argv: list[str]) -> tuple[pathlib.Path, int | None]:
     final = folder / f"{env_name}.zip"
     if final.exists() and load_from_zip_file(final, device="cpu")[0]["num_timesteps"] >= budget:
         return folder, None
+    point = resume_point(folder, "rl_model")  # reads its files back: not for a finished run
     if point is None:
         raise UsageError(
             f"--resume: {folder} holds no complete checkpoint to continue from (train writes them with --save-freq)"

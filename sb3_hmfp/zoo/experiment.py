@@ -79,7 +79,7 @@ class ZooExperiment(ExperimentManager):
 
     def _check_resumed_config(self, hyperparams: dict[str, Any], saved: dict[str, Any]) -> tuple[dict, dict]:
         """Refuse to resume a run with another config than the one its ``config.yml`` records (it would mix two)."""
-        from sb3_hmfp.checks import UsageError
+        from sb3_hmfp.checks import UsageError, changed_keys
 
         path = pathlib.Path(self.params_path, "config.yml")
         if self.resume is None or not path.exists():
@@ -87,7 +87,7 @@ class ZooExperiment(ExperimentManager):
         trained_with = dict(yaml.load(path.read_text(), Loader=yaml.UnsafeLoader))
         current = dict(saved)
         if trained_with != current:
-            changed = sorted(key for key in {*trained_with, *current} if trained_with.get(key) != current.get(key))
+            changed = changed_keys(trained_with, current)
             raise UsageError(
                 f"{self.save_path} was trained with another config (changed: {', '.join(changed)}): resume it with "
                 "the config and -params it was started with"
