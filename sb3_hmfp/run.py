@@ -28,6 +28,7 @@ import json
 import os
 import pathlib
 import resource
+import shutil
 import time
 
 import numpy as np
@@ -35,11 +36,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_hmfp.callbacks import WALKER_VELOCITY, EpisodeMetricsCallback, RunCheckpointCallback, RunEvalCallback, read_best
 from sb3_hmfp.checkpoints import (
+    checkpoint_steps,
     complete_checkpoints,
     load_checkpoint,
     newest_manifest,
     restore_folder,
     resume_point,
+    save_durably,
     write_json_atomically,
 )
 from sb3_hmfp.config import evaluation_seed
@@ -594,3 +597,180 @@ def train_run(spec: RunSpec, run_dir: str | pathlib.Path, parent_pid: int | None
         return run.finish()
     finally:
         run.close()
+
+
+# The main job's folder (``python -m sb3_hmfp.walker``): one run, its model and statistics saved beside it and a
+# summary once finished; a folder that holds a run is continued only when asked (``resume``), replaced only when
+# asked (``overwrite``).
+
+#: What a main-job run writes in its folder, besides its model (``<name>.zip``).
+MAIN_JOB_FILES = (
+    "checkpoints",
+    "eval",
+    "best",
+    "tb",
+    "zoo",
+    "summary.json",
+    "vecnormalize.pkl",
+    "result.json",
+    "curve.csv",
+    "episodes.csv",
+    "progress.json",
+)
+
+
+def held_run_files(output: pathlib.Path, models_only: bool = False) -> list[str]:
+    """The files and folders of a main-job run that ``output`` holds (empty: none); ``models_only``: its models only."""
+    models = {p.name for p in output.glob("hmfp_*.zip")}
+    summary = output / "summary.json"
+    try:
+        named = json.loads(summary.read_text()).get("model") if summary.exists() else None
+    except (OSError, json.JSONDecodeError):
+        named = None
+    if named and (output / named).exists():
+        models.add(named)  # a model saved under another name
+    if models_only:
+        return sorted(models)
+    return [name for name in MAIN_JOB_FILES if (output / name).exists()] + sorted(models)
+
+
+def prepare_output(output: pathlib.Path, resume: bool, overwrite: bool) -> None:
+    """
+    Refuse to start a fresh run in a folder that holds one (it would mix the two), unless asked to resume it or
+    to overwrite it (then the old run's files are deleted first).
+
+    :raises UsageError: for a folder that holds a run, without ``resume`` or ``overwrite``; for an output path that
+        is a file
+    """
+    from sb3_hmfp.checks import UsageError
+
+    if output.exists() and not output.is_dir():
+        raise UsageError(f"--output {output} is a file, not a folder")
+    held = held_run_files(output)
+    if not held or resume:
+        return
+    if not overwrite:
+        raise UsageError(
+            f"{output} holds a run already ({', '.join(held)}): continue it with --resume, or replace it with --overwrite"
+        )
+    for name in held:
+        path = output / name
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
+
+
+def read_finished_summary(output: pathlib.Path, n_timesteps: int) -> dict | None:
+    """The summary of a main-job run in ``output`` that has trained ``n_timesteps`` steps or more, else None."""
+    try:
+        summary = json.loads((output / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return summary if isinstance(summary, dict) and summary.get("timesteps", 0) >= n_timesteps else None
+
+
+def main_job_resume_point(output: pathlib.Path, spec: RunSpec) -> tuple[int, dict] | None:
+    """
+    The checkpoint a main-job run asked to resume goes on from (None: it starts afresh). A folder that holds only
+    what a run killed before its first complete checkpoint left is emptied first; a checkpoint found is checked
+    against the config it is resumed with.
+
+    :raises UsageError: for a folder that holds a run but no complete checkpoint that reads back (a finished run,
+        or checkpoints that no longer read: starting afresh would mix a new run with the old one, or delete what
+        might still be saved by hand); for a checkpoint made with another config entry
+    """
+    from sb3_hmfp.checks import UsageError
+    from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs
+
+    checkpoints = output / "checkpoints"
+    normalize = normalize_kwargs(load_entry(spec.env_id, spec.config or DEFAULT_HYPERPARAMS)) is not None
+    previous = resume_point(checkpoints, "hmfp", normalize)
+    if previous is not None:
+        check_same_config(output, spec, "--overwrite starts afresh with it, or give the config it ran with")
+        return previous
+    if not held_run_files(output):
+        return None
+    if (
+        (output / "summary.json").exists()
+        or held_run_files(output, models_only=True)
+        or complete_checkpoints(checkpoints)
+        or len(checkpoint_steps(checkpoints, "hmfp", "zip")) > 1
+    ):
+        raise UsageError(f"{output} holds a run but no complete checkpoint to resume from: --overwrite starts afresh")
+    # No manifest was ever written, and the files of at most one checkpoint, cut short, are there: nothing to
+    # resume, nothing worth keeping.
+    print(f"No complete checkpoint in {checkpoints}: starting afresh")
+    prepare_output(output, resume=False, overwrite=True)
+    return None
+
+
+def train_main_job(
+    spec: RunSpec,
+    output: pathlib.Path,
+    model_file: str,
+    resume: bool = False,
+    overwrite: bool = False,
+    save_freq: int = 50_000,
+    keep: int = 3,
+    progress_bar: bool = True,
+    verbose: int = 0,
+) -> dict:
+    """
+    Train HMFP run ``spec`` in ``output`` (from its newest complete checkpoint with ``resume``), save its model and
+    statistics there, evaluate it and write its summary. A finished run asked to resume is left as it is.
+
+    :param model_file: file name of the saved model, ``.zip`` included
+    :param resume: continue the run that ``output`` holds
+    :param overwrite: start afresh in a folder that holds a run, deleting it
+    :param save_freq: checkpoint every this many env steps
+    :param keep: how many of the newest complete checkpoints to keep
+    :return: the summary (mean and std of the final evaluation, steps, training seconds summed over the pieces of a
+        resumed run), also written to ``output/summary.json``
+    """
+    import torch as th
+
+    th.set_num_threads(1)
+    prepare_output(output, resume, overwrite)
+    finished = read_finished_summary(output, spec.n_timesteps) if resume else None
+    if finished is not None:  # resuming a finished run changes nothing: its model and summary stay as they are
+        print(f"{output} is finished ({finished['timesteps']} steps of {spec.n_timesteps}): nothing to resume")
+        return finished
+    restore_folder(output / "best")
+    previous = main_job_resume_point(output, spec) if resume else None
+    run = Run(
+        spec,
+        output,
+        previous=previous,
+        save_freq=save_freq,
+        keep=keep,
+        eval_seed=1000,
+        tensorboard_log=str(output / "tb"),
+        progress_bar=progress_bar,
+        verbose=verbose,
+        device="auto",
+    )
+    try:
+        run.train()
+        model_path = output / model_file
+        save_durably(run.model.save, model_path)
+        vec_normalize = run.model.get_vec_normalize_env()  # under the entry's frame stack, if it has one
+        if vec_normalize is not None:
+            save_durably(lambda path: vec_normalize.save(str(path)), output / "vecnormalize.pkl")
+        result = run.finish(evaluate_best=False)
+    finally:
+        run.close()
+    summary = {
+        "env_id": spec.env_id,
+        "timesteps": result["timesteps"],
+        "train_seconds": round(result["train_seconds"], 1),
+        "final_eval_episodes": spec.final_eval_episodes,
+        "mean_return": result["final_mean_return"],
+        "std_return": result["final_std_return"],
+        "seed": spec.seed,
+        "model": model_file,
+    }
+    write_json_atomically(output / "summary.json", summary)
+    print(
+        f"{spec.env_id}: mean return {summary['mean_return']:.1f} +/- {summary['std_return']:.1f} over "
+        f"{spec.final_eval_episodes} episodes after {summary['timesteps']} steps ({summary['train_seconds']:.0f} s); "
+        f"model saved to {model_path}"
+    )
+    return summary

@@ -9,90 +9,20 @@ statistics every ``--save-freq`` steps; ``--resume`` continues from the newest c
 (``EvalCallback``'s ``evaluations.npz``), ``<output>/best/`` (the best-evaluated model with its statistics),
 TensorBoard logs in ``<output>/tb``, rl-zoo's log folder ``<output>/zoo`` (monitor files, the entry as read, and
 the last model in rl-zoo's layout, which ``python -m sb3_hmfp.enjoy --algo hmfp --env <env> -f <output>`` plays)
-and the run's ``result.json``, ``curve.csv`` and ``episodes.csv``. The run is a :class:`sb3_hmfp.run.Run`, as each
-of the benchmark's is: its model and envs built from the config entry by the ``ExperimentManager`` that ``train``
-uses too (:class:`sb3_hmfp.zoo.experiment.ZooExperiment`), evaluated and checkpointed by SB3's callbacks.
+and the run's ``result.json``, ``curve.csv`` and ``episodes.csv``. This module reads the command line;
+:func:`sb3_hmfp.run.train_main_job` runs the job, a :class:`sb3_hmfp.run.Run` as each of the benchmark's is: its
+model and envs built from the config entry by the ``ExperimentManager`` that ``train`` uses too
+(:class:`sb3_hmfp.zoo.experiment.ZooExperiment`), evaluated and checkpointed by SB3's callbacks.
 """
 
 import argparse
-import json
 import pathlib
-import shutil
 
 import numpy as np
-import torch as th
 
-from sb3_hmfp.checkpoints import (
-    checkpoint_steps,
-    complete_checkpoints,
-    restore_folder,
-    resume_point,
-    save_durably,
-    write_json_atomically,
-)
 from sb3_hmfp.checks import UsageError, check_env, check_positive
-from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry, normalize_kwargs
-from sb3_hmfp.run import Run, RunSpec, check_same_config
-
-RUN_FILES = (
-    "checkpoints",
-    "eval",
-    "best",
-    "tb",
-    "zoo",
-    "summary.json",
-    "vecnormalize.pkl",
-    "result.json",
-    "curve.csv",
-    "episodes.csv",
-    "progress.json",
-)
-
-
-def held_run_files(output: pathlib.Path, models_only: bool = False) -> list[str]:
-    """The files and folders of a run that ``output`` holds (empty: none); ``models_only``: its saved models only."""
-    models = {p.name for p in output.glob("hmfp_*.zip")}
-    summary = output / "summary.json"
-    try:
-        named = json.loads(summary.read_text()).get("model") if summary.exists() else None
-    except (OSError, json.JSONDecodeError):
-        named = None
-    if named and (output / named).exists():
-        models.add(named)  # a model saved under --name
-    if models_only:
-        return sorted(models)
-    return [name for name in RUN_FILES if (output / name).exists()] + sorted(models)
-
-
-def prepare_output(output: pathlib.Path, resume: bool, overwrite: bool) -> None:
-    """
-    Refuse to start a fresh run in a folder that holds one (it would mix the two), unless asked to resume it or
-    to overwrite it (then the old run's files are deleted first).
-
-    :raises UsageError: for a folder that holds a run, without ``resume`` or ``overwrite``; for an output path that
-        is a file
-    """
-    if output.exists() and not output.is_dir():
-        raise UsageError(f"--output {output} is a file, not a folder")
-    held = held_run_files(output)
-    if not held or resume:
-        return
-    if not overwrite:
-        raise UsageError(
-            f"{output} holds a run already ({', '.join(held)}): continue it with --resume, or replace it with --overwrite"
-        )
-    for name in held:
-        path = output / name
-        shutil.rmtree(path) if path.is_dir() else path.unlink()
-
-
-def read_finished_summary(output: pathlib.Path, n_timesteps: int) -> dict | None:
-    """The summary of a run in ``output`` that has trained ``n_timesteps`` steps or more, else None."""
-    try:
-        summary = json.loads((output / "summary.json").read_text())
-    except (OSError, ValueError):
-        return None
-    return summary if isinstance(summary, dict) and summary.get("timesteps", 0) >= n_timesteps else None
+from sb3_hmfp.config import DEFAULT_HYPERPARAMS, load_entry
+from sb3_hmfp.run import RunSpec, prepare_output, train_main_job
 
 
 def model_name(env_id: str) -> str:
@@ -143,35 +73,7 @@ def train_walker(
     :return: a summary (mean and std of the final evaluation, steps, training seconds summed over the pieces of
         a resumed run), also written to ``output/summary.json``
     """
-    th.set_num_threads(1)
-    output = pathlib.Path(output)
-    prepare_output(output, resume, overwrite)
-    checkpoints = output / "checkpoints"
-    entry = load_entry(env_id, hyperparams)
-    n_timesteps = int(entry["n_timesteps"] if n_timesteps is None else n_timesteps)
-    finished = read_finished_summary(output, n_timesteps) if resume else None
-    if finished is not None:  # resuming a finished run changes nothing: its model and summary stay as they are
-        print(f"{output} is finished ({finished['timesteps']} steps of {n_timesteps}): nothing to resume")
-        return finished
-    restore_folder(output / "best")
-    previous = resume_point(checkpoints, "hmfp", normalize_kwargs(entry) is not None) if resume else None
-    if resume and previous is None and held_run_files(output):
-        if (
-            (output / "summary.json").exists()
-            or held_run_files(output, models_only=True)
-            or complete_checkpoints(checkpoints)
-            or len(checkpoint_steps(checkpoints, "hmfp", "zip")) > 1
-        ):
-            # A finished run, or checkpoints once complete that no longer read: starting afresh would mix a new run
-            # with the old one, or delete what might still be saved by hand.
-            raise UsageError(f"{output} holds a run but no complete checkpoint to resume from: --overwrite starts afresh")
-        # A run killed before its first checkpoint was complete (no manifest was ever written, and the files of at
-        # most one checkpoint, cut short, are there): nothing to resume, nothing worth keeping.
-        print(f"No complete checkpoint in {checkpoints}: starting afresh")
-        prepare_output(output, resume=False, overwrite=True)
-
-    # One run as the benchmark's are: the model and envs from rl-zoo's ExperimentManager, SB3's evaluation and
-    # checkpoint callbacks, resumed from the newest complete checkpoint (read once, here) unless its entry changed.
+    n_timesteps = int(load_entry(env_id, hyperparams)["n_timesteps"] if n_timesteps is None else n_timesteps)
     spec = RunSpec(
         "hmfp",
         env_id,
@@ -183,48 +85,17 @@ def train_walker(
         config=str(hyperparams),
         eval_envs=eval_envs,
     )
-    if previous is not None:
-        check_same_config(output, spec, "--overwrite starts afresh with it, or give the config it ran with")
-    run = Run(
+    return train_main_job(
         spec,
-        output,
-        previous=previous,
+        pathlib.Path(output),
+        f"{name or model_name(env_id)}.zip",
+        resume=resume,
+        overwrite=overwrite,
         save_freq=save_freq,
         keep=keep_checkpoints,
-        eval_seed=1000,
-        tensorboard_log=str(output / "tb"),
         progress_bar=progress_bar,
         verbose=verbose,
-        device="auto",
     )
-    try:
-        run.train()
-        model = run.model
-        model_path = output / f"{name or model_name(env_id)}.zip"
-        save_durably(model.save, model_path)
-        vec_normalize = model.get_vec_normalize_env()  # under the entry's frame stack, if it has one
-        if vec_normalize is not None:
-            save_durably(lambda path: vec_normalize.save(str(path)), output / "vecnormalize.pkl")
-        result = run.finish(evaluate_best=False)
-    finally:
-        run.close()
-    summary = {
-        "env_id": env_id,
-        "timesteps": result["timesteps"],
-        "train_seconds": round(result["train_seconds"], 1),
-        "final_eval_episodes": final_eval_episodes,
-        "mean_return": result["final_mean_return"],
-        "std_return": result["final_std_return"],
-        "seed": seed,
-        "model": model_path.name,
-    }
-    write_json_atomically(output / "summary.json", summary)
-    print(
-        f"{env_id}: mean return {summary['mean_return']:.1f} +/- {summary['std_return']:.1f} over "
-        f"{final_eval_episodes} episodes after {summary['timesteps']} steps ({summary['train_seconds']:.0f} s); "
-        f"model saved to {model_path}"
-    )
-    return summary
 
 
 def main(argv: list[str] | None = None) -> None:
