@@ -184,7 +184,7 @@ Hopper-v5:
 # Walker2d and Ant: the HalfCheetah-v5 entry, unchanged (rl-zoo's TD3 and SAC also train the four with one entry). A
 # screen, 2 seeds at 300k: Walker2d 1,461.6 and 829.8, Ant 1,611.0 and 1,205.5 (benchmarks/results/<env>-halfcheetah-
 # entry); Ant at 1M, 3 seeds: IQM 3,039.2 (3,298.6, 2,691.5, 3,127.3), PPO with rl-zoo's entry 284.8
-# (benchmarks/results/Ant-v5); Walker2d at 1M, seeds 0 and 1: 4,816.6 and 4,775.3, PPO with rl-zoo's entry, seed 0:
-# 3,974.9 (benchmarks/results/Walker2d-v5).
+# (benchmarks/results/Ant-v5); Walker2d at 1M, 3 seeds: IQM 4,592.4 (4,816.6, 4,775.3, 4,185.2), PPO with rl-zoo's
+# entry 3,413.6 (benchmarks/results/Walker2d-v5).
 Walker2d-v5: *mujoco
 Ant-v5: *mujoco
