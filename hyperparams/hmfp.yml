@@ -51,10 +51,12 @@ Pendulum-v1:
   n_off_policy_updates: 256
   off_policy_batch_size: 128
 
-# Hand-set, not swept: walker values (384 updates of 256, 5 PPO epochs, tau 0.005) with a 1M buffer, rl-zoo's PPO Hardcore entropy
-# (0.001) and its 10M budget; unfinished: benchmarks/results/BipedalWalkerHardcore-v3 (seed 0's best model -26.1 at 2.0M).
+# Hand-set, not swept: walker values (384 updates of 256, 5 PPO epochs, tau 0.005) with a 1M buffer, rl-zoo's PPO
+# Hardcore entropy (0.001) and TQC's distributional critic (25 quantiles a network, the 2 highest of each dropped from
+# the target); 3 seeds at 1M: benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic (IQM 66.0 [52.6, 87.3]; with
+# TD3's critic: benchmarks/results/archive/BipedalWalkerHardcore-v3-td3-critic, best model -26.1 at 2.0M).
 BipedalWalkerHardcore-v3:
-  n_timesteps: !!float 1e7
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   n_envs: 8
   normalize: "dict(norm_obs=True, norm_reward=False)"
@@ -77,7 +79,8 @@ BipedalWalkerHardcore-v3:
   target_policy_noise: 0.2
   target_noise_clip: 0.5
   tau: 0.005
-  policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
+  top_quantiles_to_drop_per_net: 2
+  policy_kwargs: "dict(log_std_init=-0.5, n_quantiles=25, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
 
 # Hand-set from rl-zoo's PPO entry (8 envs x 256 steps, GAE lambda 0.98, entropy 0.01) with 5 PPO epochs, TD3's critic
 # options, 768 off-policy updates of 256 per 2048-step rollout and acting with a Polyak average of the policy
