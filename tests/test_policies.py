@@ -89,6 +89,7 @@ def test_gsde_explores_with_noise_held_over_the_rollout_and_a_function_of_the_st
         seed=0,
     )
     policy = model.policy
+    model.observation_space.seed(0)
     observations = th.as_tensor(np.stack([model.observation_space.sample() for _ in range(32)]))
     policy.reset_noise(1)
     with th.no_grad():
@@ -96,7 +97,17 @@ def test_gsde_explores_with_noise_held_over_the_rollout_and_a_function_of_the_st
         policy.reset_noise(1)
         redrawn = policy(observations)[0]
         mean = policy.get_distribution(observations).mode()
+        noises = []
+        for _ in range(2000):
+            policy.reset_noise(1)
+            noises.append(policy(observations)[0] - mean)
+        latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(observations))
     assert th.equal(first, again)  # held: one state, one action, until the noise is drawn again
     assert not th.allclose(first, redrawn)
-    assert float((first - mean).std()) > 0.3  # wide: the perturbed actions reach far across the [-1, 1] range
+    # Over many draws of W ~ N(0, exp(log_std_init)^2), the push on state s has std exp(log_std_init) * |latent(s)|
+    measured = th.stack(noises).std(dim=0).squeeze(-1)
+    expected = np.exp(-1.0) * latent.norm(dim=1)
+    np.testing.assert_allclose(measured.numpy(), expected.numpy(), rtol=0.1)
+    assert float(expected.max() / expected.min()) > 1.2  # a function of the state: pushes of different sizes
+    assert float(expected.min()) > 0.3  # wide: the perturbed actions reach far across the [-1, 1] range
     np.testing.assert_array_equal(model.predict(observations.numpy(), deterministic=True)[0], mean.clamp(-1, 1).numpy())
