@@ -79,13 +79,14 @@ def test_gsde_explores_with_noise_held_over_the_rollout_and_a_function_of_the_st
     state-dependent push, where independent Gaussian noise averages out), a new rollout draws another ``W``, and
     ``log_std_init`` sets its size. The deterministic action, which the evaluations and the DPG step use, has none.
     """
+    log_std_init = -1.0
     model = HMFP(
         "MlpPolicy",
         "MountainCarContinuous-v0",
         use_sde=True,
         n_steps=64,
         batch_size=64,
-        policy_kwargs=dict(log_std_init=-1.0, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[32])),
+        policy_kwargs=dict(log_std_init=log_std_init, ortho_init=False, net_arch=dict(pi=[64, 64], vf=[64, 64], qf=[32])),
         seed=0,
     )
     policy = model.policy
@@ -101,12 +102,12 @@ def test_gsde_explores_with_noise_held_over_the_rollout_and_a_function_of_the_st
         for _ in range(2000):
             policy.reset_noise(1)
             noises.append(policy(observations)[0] - mean)
-        latent = policy.mlp_extractor.forward_actor(policy.pi_features_extractor(observations))
+        latent = policy.mlp_extractor.forward_actor(policy.extract_features(observations)[0])  # gSDE's latent_sde
     assert th.equal(first, again)  # held: one state, one action, until the noise is drawn again
     assert not th.allclose(first, redrawn)
     # Over many draws of W ~ N(0, exp(log_std_init)^2), the push on state s has std exp(log_std_init) * |latent(s)|
     measured = th.stack(noises).std(dim=0).squeeze(-1)
-    expected = np.exp(-1.0) * latent.norm(dim=1)
+    expected = np.exp(log_std_init) * latent.norm(dim=1)
     np.testing.assert_allclose(measured.numpy(), expected.numpy(), rtol=0.1)
     assert float(expected.max() / expected.min()) > 1.2  # a function of the state: pushes of different sizes
     assert float(expected.min()) > 0.3  # wide: the perturbed actions reach far across the [-1, 1] range
