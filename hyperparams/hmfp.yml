@@ -52,9 +52,11 @@ Pendulum-v1:
   off_policy_batch_size: 128
 
 # Hand-set, not swept: walker values (384 updates of 256, 5 PPO epochs, tau 0.005) with a 1M buffer, rl-zoo's PPO
-# Hardcore entropy (0.001) and TQC's distributional critic (25 quantiles a network, the 2 highest of each dropped from
-# the target); 3 seeds at 1M: benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic (IQM 66.0 [52.6, 87.3]; with
-# TD3's critic: benchmarks/results/archive/BipedalWalkerHardcore-v3-td3-critic, best model -26.1 at 2.0M).
+# Hardcore entropy (0.001), TQC's distributional critic (25 quantiles a network, the 2 highest of each dropped from
+# the target) and acting with a Polyak average of the policy (averaged_policy_tau 0.1); 3 seeds at 1M:
+# benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy (IQM 72.7 [41.3, 91.8]; with the last
+# weights: benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic, IQM 66.0 [52.6, 87.3]; with TD3's critic:
+# benchmarks/results/archive/BipedalWalkerHardcore-v3-td3-critic, best model -26.1 at 2.0M).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -80,6 +82,7 @@ BipedalWalkerHardcore-v3:
   target_noise_clip: 0.5
   tau: 0.005
   top_quantiles_to_drop_per_net: 2
+  averaged_policy_tau: 0.1
   policy_kwargs: "dict(log_std_init=-0.5, n_quantiles=25, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
 
 # Hand-set from rl-zoo's PPO entry (8 envs x 256 steps, GAE lambda 0.98, entropy 0.01) with 5 PPO epochs, TD3's critic

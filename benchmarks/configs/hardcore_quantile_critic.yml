@@ -1,7 +1,8 @@
-# BipedalWalkerHardcore-v3: the values of hmfp.yml's Hardcore entry, walker values (384 off-policy updates of 256 per
-# 2048-step rollout, 5 PPO epochs, entropy 0.001) with TQC's distributional critic (each twin Q-network outputs 25
-# quantiles; the Q target drops the 2 highest of each network's, TQC's defaults, in place of TD3's minimum), the critic
-# that sets rl-zoo's TQC (297 at 1.6M steps on Hardcore) apart from its SAC (110). Run at 1M steps by the benchmark
+# BipedalWalkerHardcore-v3: hmfp.yml's Hardcore entry acting with its last weights (no averaged policy), walker
+# values (384 off-policy updates of 256 per 2048-step rollout, 5 PPO epochs, entropy 0.001) with TQC's distributional
+# critic (each twin Q-network outputs 25 quantiles; the Q target drops the 2 highest of each network's, TQC's
+# defaults, in place of TD3's minimum), the critic that sets rl-zoo's TQC (297 at 1.6M steps on Hardcore) apart from
+# its SAC (110). Run at 1M steps by the benchmark
 # command in benchmarks/NOTES.md (Does TQC's distributional critic get HMFP past the Hardcore stall?), 3 seeds:
 # benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic (IQM 66.0 [52.6, 87.3]).
 BipedalWalkerHardcore-v3:
