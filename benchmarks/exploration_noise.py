@@ -11,10 +11,6 @@ Without ``--model`` and ``--stats`` it measures the shipped walker (``sb3_hmfp/d
 training policy's, the one rollouts sample from, also where evaluation acts with an averaged policy.
 """
 
-import argparse
-import json
-import pathlib
-
 import numpy as np
 
 
@@ -42,21 +38,12 @@ def noise_std_along_trajectory(model, env, steps: int) -> np.ndarray:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    from sb3_hmfp.pretrained import load_agent
+    from sb3_hmfp.pretrained import load_agent, parse_saved_model_args, saved_model_parser, write_result
 
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--env", default="BipedalWalker-v3")
-    parser.add_argument("--model", type=pathlib.Path, help="saved model (default: the shipped walker)")
-    parser.add_argument("--stats", type=pathlib.Path, help="its vecnormalize.pkl (default: the shipped walker's)")
+    parser = saved_model_parser(__doc__)
     parser.add_argument("--steps", type=int, default=2000, help="how many states of the deterministic policy")
     parser.add_argument("--seed", type=int, default=0, help="env seed")
-    parser.add_argument("--output", type=pathlib.Path, help="write the result here as JSON")
-    args = parser.parse_args(argv)
-    if (args.model is None) != (args.stats is None):
-        parser.error("--model and --stats go together (a model needs the statistics it was trained with)")
-    for path in (args.model, args.stats):
-        if path is not None and not path.is_file():
-            parser.error(f"{path} does not exist")
+    args = parse_saved_model_args(parser, argv)
     if args.steps < 1:
         parser.error(f"--steps must be at least 1, got {args.steps}")
     model, env = load_agent(env_id=args.env, seed=args.seed, model_path=args.model, stats_path=args.stats)
@@ -77,9 +64,7 @@ def main(argv: list[str] | None = None) -> dict:
         f" (5th-95th percentile {result['std_percentiles_5_95'][0]:.3f}-{result['std_percentiles_5_95'][1]:.3f})"
         f" over {args.steps} states"
     )
-    if args.output is not None:
-        args.output.parent.mkdir(parents=True, exist_ok=True)
-        args.output.write_text(json.dumps(result, indent=1))
+    write_result(args.output, result)
     return result
 
 

@@ -58,6 +58,45 @@ def load_agent(
     return HMFP.load(model_path or AGENT_DIR / "hmfp_walker.zip", env=env, device="cpu"), env
 
 
+def saved_model_parser(description: str) -> argparse.ArgumentParser:
+    """
+    A command-line parser for a tool that loads the shipped agent or another saved model with ``load_agent``:
+    ``--env``, ``--model``, ``--stats`` (checked by ``parse_saved_model_args``) and ``--output`` (a JSON file,
+    written by ``write_result``). The tool adds its own arguments.
+
+    :param description: the tool's help text
+    """
+    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="BipedalWalker-v3")
+    parser.add_argument("--model", type=pathlib.Path, help="saved model (default: the shipped walker)")
+    parser.add_argument("--stats", type=pathlib.Path, help="its vecnormalize.pkl (default: the shipped walker's)")
+    parser.add_argument("--output", type=pathlib.Path, help="write the result here as JSON")
+    return parser
+
+
+def parse_saved_model_args(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """
+    ``parser``'s arguments, with ``--model`` and ``--stats`` refused in one line unless both are given (a model needs
+    the statistics it was trained with) or neither, and unless each given file exists.
+    """
+    args = parser.parse_args(argv)
+    if (args.model is None) != (args.stats is None):
+        parser.error("--model and --stats go together (a model needs the statistics it was trained with)")
+    for path in (args.model, args.stats):
+        if path is not None and not path.is_file():
+            parser.error(f"{path} does not exist")
+    return args
+
+
+def write_result(path: pathlib.Path | None, result: dict) -> None:
+    """Write ``result`` as JSON to ``path`` (its folder made if need be); nothing when ``path`` is None."""
+    import json
+
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=1))
+
+
 def episode_returns(episodes: int = 100, seed: int = 0, **agent) -> list[float]:
     """
     Deterministic returns of ``episodes`` episodes of the shipped agent, or of the model ``agent`` names.

@@ -1,21 +1,17 @@
 """benchmarks/exploration_noise.py measures the std of a saved model's action distribution along its trajectory."""
 
-import importlib.util
 import math
 import pathlib
 
 import numpy as np
 import pytest
+from benchmark_scripts import load_benchmark_script
 
 from sb3_hmfp.pretrained import AGENT_DIR
 
 
 def _script():
-    path = pathlib.Path(__file__).resolve().parent.parent / "benchmarks" / "exploration_noise.py"
-    spec = importlib.util.spec_from_file_location("exploration_noise", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark_script("exploration_noise")
 
 
 def test_a_gaussian_policys_noise_is_its_log_std_at_every_state():

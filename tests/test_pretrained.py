@@ -25,14 +25,9 @@ def test_frames_render_headless(tmp_path):
 
 
 def _evaluate_model_script():
-    import importlib.util
-    import pathlib
+    from benchmark_scripts import load_benchmark_script
 
-    path = pathlib.Path(__file__).resolve().parent.parent / "benchmarks" / "evaluate_model.py"
-    spec = importlib.util.spec_from_file_location("evaluate_model", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark_script("evaluate_model")
 
 
 def test_evaluate_model_loads_the_model_and_statistics_it_is_given(tmp_path):
