@@ -442,6 +442,7 @@ class Run:
         The final evaluations of the last and (with ``evaluate_best``) the best model, written with the run's figures
         to ``result.json``.
         """
+        import torch as th
         from stable_baselines3.common.vec_env import sync_envs_normalization
 
         spec, state, model = self.spec, self.state, self.model
@@ -472,6 +473,7 @@ class Run:
             "threshold_seconds": reached[0]["train_seconds"] if reached else None,
             "threshold_wall_seconds": reached[0].get("wall_seconds") if reached else None,
             "peak_memory_mb": round(peak_memory_mb(), 1),
+            "torch_threads": th.get_num_threads(),  # the threads of this process, the last piece of a resumed run
             # Algorithms without a Q-critic (PPO, A2C...) report their value loss in the critic-loss panel.
             "critic_loss_key": "train/critic_loss" if hasattr(model.policy, "critic") else "train/value_loss",
             # The config entry it trained with (:func:`run_hyperparams`; None for a run started before it was recorded).
@@ -573,19 +575,21 @@ def check_resumable(run_dir: pathlib.Path, spec: RunSpec) -> None:
         )
 
 
-def train_run(spec: RunSpec, run_dir: str | pathlib.Path, parent_pid: int | None = None) -> dict:
+def train_run(spec: RunSpec, run_dir: str | pathlib.Path, parent_pid: int | None = None, torch_threads: int = 1) -> dict:
     """
     Train, evaluate and checkpoint one run in ``run_dir`` until its budget, resuming from its newest complete
     checkpoint; a run already finished at that budget is not touched.
 
     :param parent_pid: the process that started this one for the run: the run stops as soon as it is gone (None:
         nothing is watched)
+    :param torch_threads: torch's intra-op threads while the run trains and evaluates (1 is fastest for these small
+        networks with a run on each core; 2 speeds up one run alone on 2 cores)
     :return: the run's result (also in ``result.json``)
     """
     import torch as th
 
     started = time.monotonic()  # after the process's start and imports (a few seconds, not counted)
-    th.set_num_threads(1)
+    th.set_num_threads(torch_threads)
     run_dir = pathlib.Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     result = read_result(run_dir)

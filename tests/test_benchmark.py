@@ -484,6 +484,7 @@ def test_killed_benchmark_resumes_unfinished_runs(tmp_path):
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-freq", "0"], "--eval-freq must be a positive number, got 0"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-episodes", "0"], "--eval-episodes must be a positive"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--eval-envs", "0"], "--eval-envs must be a positive number, got 0"),
+        (["--env", "Pendulum-v1", "--algos", "hmfp", "--torch-threads", "0"], "--torch-threads must be a positive number"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "--seeds", "0", "1", "0"], "--seeds names 0 more than once"),
         (["--env", "Pendulum-v1", "--algos", "hmfp", "ppo", "hmfp"], "--algos names hmfp more than once"),
         # Refused before HMFP's runs train, not after them with a traceback and no report.
@@ -551,6 +552,25 @@ def test_report_says_when_a_folders_runs_come_from_machines_of_different_speeds(
     assert "; no git commit recorded (not a git checkout, or git unavailable)." in "\n".join(machine_lines(installed))
 
 
+def test_runs_train_with_the_torch_threads_asked_for_and_the_report_names_them(tmp_path):
+    # One run alone on a 2-core machine may take both cores (--torch-threads 2); the benchmark's default stays 1.
+    folder = tmp_path / "pendulum"
+    options = ["--env", "Pendulum-v1", "--algos", "hmfp", "--n-timesteps", "1024", "--eval-freq", "1024"]
+    options += ["--eval-episodes", "1", "--final-eval-episodes", "1", "--output", str(folder)]
+    benchmark_main([*options, "--seeds", "0", "--torch-threads", "2"])
+    assert json.loads((folder / "hmfp_seed0" / "result.json").read_text())["torch_threads"] == 2
+    meta = json.loads((folder / "meta.json").read_text())
+    assert meta["commands"][0]["machine"]["torch_threads_per_run"] == 2
+    report = (folder / "report.md").read_text()
+    assert "2 torch threads per run" in report and "differ between" not in report
+    benchmark_main([*options, "--seeds", "1"])
+    assert json.loads((folder / "hmfp_seed1" / "result.json").read_text())["torch_threads"] == 1
+    report = (folder / "report.md").read_text()
+    first, second = (entry["date"] for entry in json.loads((folder / "meta.json").read_text())["commands"])
+    assert "1 torch thread per run" in report
+    assert f"(1 for the commands of {second}; 2 for the commands of {first})" in report
+
+
 def test_report_on_a_folder_that_is_no_benchmark(tmp_path):
     with pytest.raises(SystemExit, match="is not a benchmark folder"):
         benchmark_main(["report", str(tmp_path)])
@@ -572,8 +592,13 @@ def test_two_workers_share_a_benchmark_through_an_optuna_grid_study(tmp_path):
     storage = str(tmp_path / "bench.log")
     options = "--env Pendulum-v1 --algos hmfp ppo --seeds 0 --n-timesteps 1024 --eval-freq 1024 --eval-episodes 1"
     command = benchmark_command(*options.split(), "--final-eval-episodes", "1", "--storage", storage, "--study-name", "grid")
+    # Machine i trains its runs with i + 1 torch threads.
     workers = [
-        subprocess.Popen([*command, "--output", str(tmp_path / f"machine{i}")], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        subprocess.Popen(
+            [*command, "--output", str(tmp_path / f"machine{i}"), "--torch-threads", str(i + 1)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
         for i in range(2)
     ]
     for worker in workers:
@@ -582,6 +607,9 @@ def test_two_workers_share_a_benchmark_through_an_optuna_grid_study(tmp_path):
     ran = {path.parent.name for i in range(2) for path in (tmp_path / f"machine{i}").glob("*/result.json")}
     assert ran == {"hmfp_seed0", "ppo_seed0"}  # every run done, by one worker or the other
     assert sum(len(list((tmp_path / f"machine{i}").glob("*/result.json"))) for i in range(2)) == 2  # none twice
+    for i in range(2):
+        for path in (tmp_path / f"machine{i}").glob("*/result.json"):
+            assert json.loads(path.read_text())["torch_threads"] == i + 1
 
     benchmark_main(["report", str(tmp_path / "gathered"), "--storage", storage, "--study-name", "grid"])
     report = (tmp_path / "gathered" / "report.md").read_text()

@@ -20,7 +20,7 @@ import sys
 from sb3_hmfp.benchmark.distributed import gather, run_worker
 from sb3_hmfp.benchmark.report import write_report
 from sb3_hmfp.benchmark.suite import make_specs, run_suite
-from sb3_hmfp.checks import check_output_folder
+from sb3_hmfp.checks import check_output_folder, check_positive
 from sb3_hmfp.zoo.cli import UsageError, check_storage, hide_password, move_password_to_environment
 
 
@@ -48,7 +48,9 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument("--final-eval-episodes", type=int, default=100)
     parser.add_argument("--eval-envs", type=int, default=10, help="evaluation envs stepped together (faster evaluations)")
     parser.add_argument("--threshold", type=float, default=None, help="return for time-to-threshold (default per env)")
-    parser.add_argument("--n-jobs", type=int, default=1, help="parallel runs (one torch thread each)")
+    parser.add_argument("--n-jobs", type=int, default=1, help="parallel runs (--torch-threads each)")
+    threads = "torch threads per run (1, fastest for runs side by side; 2 for one run on a 2-core machine)"
+    parser.add_argument("--torch-threads", type=int, default=1, help=threads)
     parser.add_argument("--output", default=None, help="results folder (default: benchmarks/results/<env>)")
     parser.add_argument("--refresh", type=float, default=30.0, help="seconds between progress displays")
     parser.add_argument("--hmfp-config", default=None, help="HMFP's yml config (default: hyperparams/hmfp.yml)")
@@ -80,16 +82,25 @@ def main(argv: list[str] | None = None) -> None:
         specs = make_specs(args.env, args.algos, args.seeds, *protocol, args.hmfp_config, **options)
         output = args.output or f"benchmarks/results/{args.env}"
         check_output_folder("--output", output)
+        check_positive("--torch-threads", args.torch_threads, allow_none=False)
         command = "python -m sb3_hmfp.benchmark " + " ".join(hide_password(arg) if "://" in arg else arg for arg in argv)
         if args.storage:
             check_storage(args.storage)
             storage = move_password_to_environment(args.storage) if "://" in args.storage else args.storage
-            ran = run_worker(output, specs, storage, _study_name(args.study_name), command=command, artifacts=args.artifacts)
+            ran = run_worker(
+                output,
+                specs,
+                storage,
+                _study_name(args.study_name),
+                command=command,
+                artifacts=args.artifacts,
+                torch_threads=args.torch_threads,
+            )
             gather_command = f"report {output} --storage {hide_password(args.storage)} --study-name {args.study_name}"
             gather_command += f" --artifacts {args.artifacts}" if args.artifacts else ""
             print(f"This worker ran {ran} run(s); gather them all with: python -m sb3_hmfp.benchmark {gather_command}")
             return
-        run_suite(output, specs, n_jobs=args.n_jobs, command=command, refresh_seconds=args.refresh)
+        run_suite(output, specs, args.n_jobs, command, args.refresh, torch_threads=args.torch_threads)
         print(write_report(output))
     except (UsageError, FileNotFoundError) as error:
         raise SystemExit(f"error: {error}") from None

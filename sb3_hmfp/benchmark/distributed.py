@@ -106,6 +106,7 @@ def run_worker(
     study_name: str,
     command: str = "",
     artifacts: str | None = None,
+    torch_threads: int = 1,
 ) -> int:
     """
     Take runs from the shared study until none is waiting; return how many this worker ran.
@@ -116,13 +117,14 @@ def run_worker(
     :param study_name: the benchmark's study
     :param command: the command line, for the folder's ``meta.json``
     :param artifacts: the artifact folder shared by the workers (None: beside a journal file)
+    :param torch_threads: torch threads of each run
     """
     import optuna
     from optuna.trial import TrialState
 
     folder = pathlib.Path(folder)
     store = artifact_store(storage, artifacts)
-    prepare_folder(folder, specs, command)
+    prepare_folder(folder, specs, command, torch_threads)
     by_name = {spec.name: spec for spec in specs}
     study = open_study(storage, study_name, specs)
     check_same_benchmark(study, specs, study_name)
@@ -138,7 +140,7 @@ def run_worker(
         name = trial.suggest_categorical("run", sorted(by_name))
         spec = by_name[name]
         try:
-            result = train_run(spec, folder / spec.name)
+            result = train_run(spec, folder / spec.name, torch_threads=torch_threads)
             for file_name in RESULT_FILES:
                 optuna.artifacts.upload_artifact(
                     artifact_store=store, file_path=str(folder / spec.name / file_name), study_or_trial=trial

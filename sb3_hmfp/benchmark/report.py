@@ -415,7 +415,8 @@ def figures(folder: pathlib.Path, runs: dict[str, list[dict]] | None = None) -> 
 
 def machine_lines(meta: dict) -> list[str]:
     """
-    The report's machine paragraph: the last command's machine and, where the speeds the folder's commands measured
+    The report's machine paragraph: the last command's machine; where the folder's commands ran their runs with
+    different numbers of torch threads, which commands had which; and where the speeds they measured
     (``machine.speed``, :func:`sb3_hmfp.benchmark.suite.machine_speed`) differ by more than :data:`SPEED_TOLERANCE`,
     a warning that its minutes and env steps/s may not compare across those commands.
     """
@@ -430,11 +431,19 @@ def machine_lines(meta: dict) -> list[str]:
     changes = " (with uncommitted changes)" if machine["uncommitted_changes"] else ""
     commit = f"; commit {machine['commit'][:10]}{changes}" if machine["commit"] else ""
     commit = commit or "; no git commit recorded (not a git checkout, or git unavailable)"
+    threads = machine["torch_threads_per_run"]
     lines = [
-        f"Machine (last command): {machine['cpu']}, {machine['cores']} cores, {machine['torch_threads_per_run']} torch "
-        f"thread per run{measured}{commit}.  ",
+        f"Machine (last command): {machine['cpu']}, {machine['cores']} cores, {threads} torch "
+        f"thread{'s' if threads != 1 else ''} per run{measured}{commit}.  ",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in machine["versions"].items() if v) + ".",
     ]
+    by_threads: dict[int, list[str]] = {}
+    for entry in meta["commands"]:
+        by_threads.setdefault(entry["machine"].get("torch_threads_per_run", 1), []).append(entry["date"])
+    if len(by_threads) > 1:
+        commands = "; ".join(f"{n} for the commands of {', '.join(dates)}" for n, dates in sorted(by_threads.items()))
+        lines += ["", f"**Torch threads per run differ between this folder's commands** ({commands}): a run's "
+                  "minutes and env steps/s depend on them."]  # fmt: skip
     speeds = [entry["machine"].get("speed") for entry in meta["commands"]]
     for key, what in (("env_steps_per_second", "env steps/s"), ("updates_per_second", "updates/s")):
         values = [s[key] for s in speeds if s]

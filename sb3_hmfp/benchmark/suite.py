@@ -109,10 +109,11 @@ def git_state(root: pathlib.Path) -> tuple[str, bool]:
     return commit.stdout.strip(), status.returncode != 0 or bool(status.stdout.strip())
 
 
-def machine_info() -> dict:
+def machine_info(torch_threads: int = 1) -> dict:
     """
-    CPU model, cores, torch threads, the CPU's measured speed (:func:`machine_speed`), SB3's ``get_system_info``
-    (OS, Python, GPU), the versions of :data:`PACKAGES` and the git commit.
+    CPU model, cores, the torch threads of each run (``torch_threads``), the CPU's measured speed
+    (:func:`machine_speed`), SB3's ``get_system_info`` (OS, Python, GPU), the versions of :data:`PACKAGES` and the
+    git commit.
     """
     from stable_baselines3.common.utils import get_system_info
 
@@ -126,7 +127,7 @@ def machine_info() -> dict:
             versions[package] = metadata.version(package)
     commit, dirty = git_state(pathlib.Path(__file__).resolve().parents[2])
     return {
-        "cpu": cpu, "cores": os.cpu_count(), "torch_threads_per_run": 1, "speed": machine_speed(),
+        "cpu": cpu, "cores": os.cpu_count(), "torch_threads_per_run": torch_threads, "speed": machine_speed(),
         "system": get_system_info(print_info=False)[0], "versions": versions, "commit": commit, "uncommitted_changes": dirty,
     }  # fmt: skip
 
@@ -217,7 +218,7 @@ def check_protocol(folder: pathlib.Path, specs: list[RunSpec], meta: dict | None
     return protocol
 
 
-def prepare_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> dict:
+def prepare_folder(folder: pathlib.Path, specs: list[RunSpec], command: str, torch_threads: int = 1) -> dict:
     """
     Refuse what cannot run in ``folder`` (another protocol first, then each run's :func:`~sb3_hmfp.run.check_resumable`),
     then add the command to its ``meta.json`` (:func:`check_folder`).
@@ -225,10 +226,10 @@ def prepare_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> 
     check_protocol(folder, specs)  # first: another protocol's runs are not this one's to resume
     for spec in specs:
         check_resumable(folder / spec.name, spec)
-    return check_folder(folder, specs, command)
+    return check_folder(folder, specs, command, torch_threads)
 
 
-def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> dict:
+def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str, torch_threads: int = 1) -> dict:
     """
     Create or re-open the folder's ``meta.json`` and add this command to it, re-reading the file under the folder's
     lock (:func:`folder_lock`): a command started beside another into the same folder keeps the other's.
@@ -238,7 +239,7 @@ def check_folder(folder: pathlib.Path, specs: list[RunSpec], command: str) -> di
     entry = {
         "command": command,
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
-        "machine": machine_info(),  # seconds of speed probes: measured before the lock is taken
+        "machine": machine_info(torch_threads),  # seconds of speed probes: measured before the lock is taken
         "algos": sorted({s.algo for s in specs}),
         "seeds": sorted({s.seed for s in specs}),
         "n_timesteps": specs[0].n_timesteps,
@@ -284,28 +285,35 @@ def progress_lines(folder: pathlib.Path, specs: list[RunSpec]) -> list[str]:
     return lines
 
 
-def run_in_own_process(spec: RunSpec, folder: pathlib.Path) -> dict:
+def run_in_own_process(spec: RunSpec, folder: pathlib.Path, torch_threads: int = 1) -> dict:
     """
     :func:`~sb3_hmfp.run.train_run` in a fresh spawned process, so that every run starts from a clean interpreter
     and its peak memory is its own (``ProcessPoolExecutor(max_tasks_per_child=1)`` does this from Python 3.11 only).
     """
     with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
-        return pool.submit(train_run, spec, folder / spec.name, os.getpid()).result()
+        return pool.submit(train_run, spec, folder / spec.name, os.getpid(), torch_threads).result()
 
 
 def run_suite(
-    folder: str | pathlib.Path, specs: list[RunSpec], n_jobs: int = 1, command: str = "", refresh_seconds=30.0, show=print
+    folder: str | pathlib.Path,
+    specs: list[RunSpec],
+    n_jobs: int = 1,
+    command: str = "",
+    refresh_seconds=30.0,
+    show=print,
+    torch_threads: int = 1,
 ) -> list[dict]:
     """
-    Run every spec (resuming unfinished ones, skipping finished ones) in ``n_jobs`` processes and show progress.
+    Run every spec (resuming unfinished ones, skipping finished ones) in ``n_jobs`` processes of ``torch_threads``
+    torch threads each, and show progress.
 
     :return: the runs' results
     """
     folder = pathlib.Path(folder)
-    prepare_folder(folder, specs, command or " ".join(sys.argv))
+    prepare_folder(folder, specs, command or " ".join(sys.argv), torch_threads)
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=n_jobs)
     try:
-        pending = {pool.submit(run_in_own_process, spec, folder) for spec in specs}
+        pending = {pool.submit(run_in_own_process, spec, folder, torch_threads) for spec in specs}
         while pending:
             done, pending = concurrent.futures.wait(pending, timeout=refresh_seconds)
             for future in done:
