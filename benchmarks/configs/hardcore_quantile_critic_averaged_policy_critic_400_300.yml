@@ -2,7 +2,8 @@
 # (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, hmfp.yml's values) with one change: the quantile
 # critic's networks are 400-300 (rl-zoo's TQC Hardcore entry, net_arch [400, 300]) in place of 256-256. The policy and
 # value networks, the 25 quantiles and every other value are the entry's. Run at 1M steps by the benchmark command in
-# benchmarks/NOTES.md under that question.
+# benchmarks/NOTES.md under that question, seeds 1 and 2: +52.4 and +82.8 against the entry's +91.8 and +85.0, not
+# adopted (benchmarks/results/archive/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy-critic-400-300).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7
   policy: 'MlpPolicy'
