@@ -582,8 +582,9 @@ def train_run(spec: RunSpec, run_dir: str | pathlib.Path, parent_pid: int | None
 
     :param parent_pid: the process that started this one for the run: the run stops as soon as it is gone (None:
         nothing is watched)
-    :param torch_threads: torch's intra-op threads while the run trains and evaluates (1 is fastest for these small
-        networks with a run on each core; 2 speeds up one run alone on 2 cores)
+    :param torch_threads: torch's intra-op threads while the run trains and evaluates (1: on the 2-core AMD EPYC a
+        second thread gave one Hardcore run alone 1.02x the speed, where two one-thread runs side by side each kept
+        the speed of one alone)
     :return: the run's result (also in ``result.json``)
     """
     import torch as th

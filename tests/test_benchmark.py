@@ -553,7 +553,7 @@ def test_report_says_when_a_folders_runs_come_from_machines_of_different_speeds(
 
 
 def test_runs_train_with_the_torch_threads_asked_for_and_the_report_names_them(tmp_path):
-    # One run alone on a 2-core machine may take both cores (--torch-threads 2); the benchmark's default stays 1.
+    # A run may take more than one torch thread (--torch-threads 2); the benchmark's default stays 1.
     folder = tmp_path / "pendulum"
     options = ["--env", "Pendulum-v1", "--algos", "hmfp", "--n-timesteps", "1024", "--eval-freq", "1024"]
     options += ["--eval-episodes", "1", "--final-eval-episodes", "1", "--output", str(folder)]

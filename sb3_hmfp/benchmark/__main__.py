@@ -49,7 +49,7 @@ def run_parser() -> argparse.ArgumentParser:
     parser.add_argument("--eval-envs", type=int, default=10, help="evaluation envs stepped together (faster evaluations)")
     parser.add_argument("--threshold", type=float, default=None, help="return for time-to-threshold (default per env)")
     parser.add_argument("--n-jobs", type=int, default=1, help="parallel runs (--torch-threads each)")
-    threads = "torch threads per run (1, fastest for runs side by side; 2 for one run on a 2-core machine)"
+    threads = "torch threads per run (default 1: these small networks gain little from a second)"
     parser.add_argument("--torch-threads", type=int, default=1, help=threads)
     parser.add_argument("--output", default=None, help="results folder (default: benchmarks/results/<env>)")
     parser.add_argument("--refresh", type=float, default=30.0, help="seconds between progress displays")
