@@ -942,9 +942,9 @@ def test_two_commands_started_together_into_one_folder_both_enter_its_meta(tmp_p
 
     from sb3_hmfp.benchmark import suite
 
-    def slow_machine_info():
+    def slow_machine_info(torch_threads=1):
         time.sleep(0.5)
-        return {"cpu": "test"}
+        return {"cpu": "test", "torch_threads_per_run": torch_threads}
 
     monkeypatch.setattr(suite, "machine_info", slow_machine_info)
     folder = tmp_path / "bench"
