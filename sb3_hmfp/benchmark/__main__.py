@@ -100,7 +100,9 @@ def main(argv: list[str] | None = None) -> None:
             gather_command += f" --artifacts {args.artifacts}" if args.artifacts else ""
             print(f"This worker ran {ran} run(s); gather them all with: python -m sb3_hmfp.benchmark {gather_command}")
             return
-        run_suite(output, specs, args.n_jobs, command, args.refresh, torch_threads=args.torch_threads)
+        run_suite(
+            output, specs, n_jobs=args.n_jobs, command=command, refresh_seconds=args.refresh, torch_threads=args.torch_threads
+        )
         print(write_report(output))
     except (UsageError, FileNotFoundError) as error:
         raise SystemExit(f"error: {error}") from None
