@@ -24,6 +24,7 @@ EXPERIMENT_KEYS = frozenset(
         "normalize",
         "policy",
         "env_wrapper",
+        "train_env_wrapper",
         "vec_env_wrapper",
         "frame_stack",
         "callback",

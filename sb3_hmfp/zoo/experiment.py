@@ -10,10 +10,13 @@ import argparse
 import os
 import pathlib
 import tempfile
+from collections.abc import Callable
 from typing import Any
 
+import gymnasium as gym
 import yaml
 from rl_zoo3.exp_manager import ExperimentManager
+from rl_zoo3.utils import get_wrapper_class
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
@@ -28,6 +31,9 @@ class ZooExperiment(ExperimentManager):
 
     - evaluation envs take the entry's ``env_kwargs`` unless the command line gives their own (rl-zoo gives them
       the command line's ``env_kwargs`` only), so that a run, or a sweep's trial, is evaluated on the env it trains on;
+    - an entry's ``train_env_wrapper`` (rl-zoo's ``env_wrapper`` format) wraps the training envs only, outside the
+      monitor and ``env_wrapper``: a wrapper that changes what the agent learns from, such as a reward shaping
+      (:mod:`sb3_hmfp.wrappers`), while every evaluation, and the monitor's returns, stay the env's own;
     - a new run's ``VecNormalize`` statistics start fresh (without a trained agent, rl-zoo loads
       ``<env>/vecnormalize.pkl`` relative to the working directory, which may hold another run's);
     - a yml config without an entry for the env trains with the entry of its newest earlier version, unchanged, and
@@ -48,6 +54,7 @@ class ZooExperiment(ExperimentManager):
     def __init__(self, *args: Any, resume: tuple[pathlib.Path, int] | None = None, **kwargs: Any) -> None:
         register()
         super().__init__(*args, **kwargs)
+        self.train_env_wrapper: Callable[[gym.Env], gym.Env] | None = None
         self.resume = resume
         if resume is not None:
             self.save_path = str(resume[0])
@@ -95,12 +102,29 @@ class ZooExperiment(ExperimentManager):
         return hyperparams, saved
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]):
+        self.train_env_wrapper = get_wrapper_class(hyperparams, "train_env_wrapper")
+        hyperparams.pop("train_env_wrapper", None)
         processed = super()._preprocess_hyperparams(hyperparams)  # sets env_kwargs to the entry's, if it has them
         if not self.eval_env_kwargs:  # none on the command line (nor the command line's env_kwargs)
             self.eval_env_kwargs = self.env_kwargs
         if self.resume is not None:  # the monitor files go on (SB3's Monitor would start them afresh)
             self.monitor_kwargs = {**self.monitor_kwargs, "override_existing": False}
         return processed
+
+    def create_envs(self, n_envs: int, eval_env: bool = False, no_log: bool = False) -> VecEnv:
+        """rl-zoo's; training envs (not ``eval_env``) get the entry's ``train_env_wrapper`` on top of its ``env_wrapper``."""
+        if eval_env or self.train_env_wrapper is None:
+            return super().create_envs(n_envs, eval_env, no_log)
+        env_wrapper, train_env_wrapper = self.env_wrapper, self.train_env_wrapper
+
+        def wrap(env: gym.Env) -> gym.Env:
+            return train_env_wrapper(env if env_wrapper is None else env_wrapper(env))
+
+        self.env_wrapper = wrap
+        try:
+            return super().create_envs(n_envs, eval_env, no_log)
+        finally:
+            self.env_wrapper = env_wrapper
 
     def create_callbacks(self) -> None:
         """
