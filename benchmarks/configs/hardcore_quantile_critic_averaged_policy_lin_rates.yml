@@ -1,8 +1,10 @@
 # Do the policy's learning rates, decayed to 0, hold HMFP's Hardcore walker at its best by 1M steps? The Hardcore
 # entry (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, hmfp.yml's values) with one change: PPO's
 # rate and the DPG actor step's rate fall linearly to 0 over the run (learning_rate lin_3e-4, actor_learning_rate
-# lin_1e-4, rl-zoo's lin_ schedules, as the walker's "Do learning rates decayed to 0 keep the walker's gait to the
-# end?" did). The critic's rate stays constant. Run at 1M steps by the benchmark command in benchmarks/NOTES.md under that question, seeds 1 and 2.
+# lin_1e-4, rl-zoo's lin_ schedules, as in the walker's "Do learning rates decayed to 0 keep the walker's gait to
+# the end?"). The critic's rate stays constant. Run at 1M steps by the benchmark command in benchmarks/NOTES.md
+# under that question, seeds 1 and 2: +23.1 and +36.5 against the entry's +91.8 and +85.0, not adopted
+# (benchmarks/results/archive/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy-lin-rates).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7
   policy: 'MlpPolicy'
