@@ -3,7 +3,8 @@
 # hmfp.yml's values) with one change, train_env_wrapper's TerminalRewardFloor, which raises the reward of a
 # terminating step (the fall's -100) to -10 on the training envs only. Every evaluation, the best model and the
 # training episodes' recorded returns are the env's own reward. Run at 1M steps by the benchmark command in
-# benchmarks/NOTES.md under that question, seeds 1 and 2.
+# benchmarks/NOTES.md under that question, seeds 1 and 2: +265.2 and +257.6 on the env's own reward, against the
+# entry's +91.8 and +85.0 (benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy-fall-penalty-10).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7
   policy: 'MlpPolicy'
