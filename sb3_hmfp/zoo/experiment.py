@@ -7,6 +7,7 @@ rl-zoo's ``ExperimentManager`` with HMFP known, three of its traps closed and th
 """
 
 import argparse
+import importlib
 import os
 import pathlib
 import tempfile
@@ -19,9 +20,29 @@ from rl_zoo3.exp_manager import ExperimentManager
 from rl_zoo3.utils import get_wrapper_class
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_hmfp.zoo.registration import preprocess_hmfp_schedules, register
+
+
+def split_episode_wrappers(wrappers: Any) -> tuple[list, list]:
+    """
+    An entry's ``train_env_wrapper`` (rl-zoo's ``env_wrapper`` format: a name, a one-key dict of a name and its
+    keyword arguments, or a list of them) split in order into the wrappers that go over the monitor and those that
+    end episodes (``ends_episodes = True``) and so go under it.
+
+    :param wrappers: the entry's value (None: none)
+    :return: the two lists, in the entry's format
+    """
+    over, under = [], []
+    for item in [] if wrappers is None else wrappers if isinstance(wrappers, list) else [wrappers]:
+        name = next(iter(item)) if isinstance(item, dict) else item
+        if isinstance(name, str):
+            module, _, class_name = name.rpartition(".")
+            name = getattr(importlib.import_module(module), class_name)
+        (under if getattr(name, "ends_episodes", False) else over).append(item)
+    return over, under
 
 
 class ZooExperiment(ExperimentManager):
@@ -31,9 +52,12 @@ class ZooExperiment(ExperimentManager):
 
     - evaluation envs take the entry's ``env_kwargs`` unless the command line gives their own (rl-zoo gives them
       the command line's ``env_kwargs`` only), so that a run, or a sweep's trial, is evaluated on the env it trains on;
-    - an entry's ``train_env_wrapper`` (rl-zoo's ``env_wrapper`` format) wraps the training envs only, outside the
-      monitor and ``env_wrapper``: a wrapper that changes what the agent learns from, such as a reward shaping
-      (:mod:`sb3_hmfp.wrappers`), while every evaluation, and the monitor's returns, stay the env's own;
+    - an entry's ``train_env_wrapper`` (rl-zoo's ``env_wrapper`` format) wraps the training envs only: a wrapper
+      that changes what the agent learns from (:mod:`sb3_hmfp.wrappers`), while every evaluation stays on the env
+      itself. A wrapper that changes rewards, such as a reward shaping, goes outside the monitor and
+      ``env_wrapper``, so that the monitor's returns stay the env's own; one that ends episodes (a class attribute
+      ``ends_episodes = True``, such as :class:`~sb3_hmfp.wrappers.TruncateOnStall`) goes under the monitor, so
+      that the monitor records the episodes it ends;
     - a new run's ``VecNormalize`` statistics start fresh (without a trained agent, rl-zoo loads
       ``<env>/vecnormalize.pkl`` relative to the working directory, which may hold another run's);
     - a yml config without an entry for the env trains with the entry of its newest earlier version, unchanged, and
@@ -55,6 +79,7 @@ class ZooExperiment(ExperimentManager):
         register()
         super().__init__(*args, **kwargs)
         self.train_env_wrapper: Callable[[gym.Env], gym.Env] | None = None
+        self.train_env_episode_wrapper: Callable[[gym.Env], gym.Env] | None = None
         self.resume = resume
         if resume is not None:
             self.save_path = str(resume[0])
@@ -102,8 +127,9 @@ class ZooExperiment(ExperimentManager):
         return hyperparams, saved
 
     def _preprocess_hyperparams(self, hyperparams: dict[str, Any]):
-        self.train_env_wrapper = get_wrapper_class(hyperparams, "train_env_wrapper")
-        hyperparams.pop("train_env_wrapper", None)
+        over, under = split_episode_wrappers(hyperparams.pop("train_env_wrapper", None))
+        self.train_env_wrapper = get_wrapper_class({"train_env_wrapper": over or None}, "train_env_wrapper")
+        self.train_env_episode_wrapper = get_wrapper_class({"train_env_wrapper": under or None}, "train_env_wrapper")
         processed = super()._preprocess_hyperparams(hyperparams)  # sets env_kwargs to the entry's, if it has them
         if not self.eval_env_kwargs:  # none on the command line (nor the command line's env_kwargs)
             self.eval_env_kwargs = self.env_kwargs
@@ -112,13 +138,20 @@ class ZooExperiment(ExperimentManager):
         return processed
 
     def create_envs(self, n_envs: int, eval_env: bool = False, no_log: bool = False) -> VecEnv:
-        """rl-zoo's; training envs (not ``eval_env``) get the entry's ``train_env_wrapper`` on top of its ``env_wrapper``."""
-        if eval_env or self.train_env_wrapper is None:
+        """
+        rl-zoo's; training envs (not ``eval_env``) get the entry's ``train_env_wrapper``: its episode wrappers under
+        the monitor, the others on top of ``env_wrapper``.
+        """
+        if eval_env or (self.train_env_wrapper is None and self.train_env_episode_wrapper is None):
             return super().create_envs(n_envs, eval_env, no_log)
-        env_wrapper, train_env_wrapper = self.env_wrapper, self.train_env_wrapper
+        env_wrapper, over, under = self.env_wrapper, self.train_env_wrapper, self.train_env_episode_wrapper
 
-        def wrap(env: gym.Env) -> gym.Env:
-            return train_env_wrapper(env if env_wrapper is None else env_wrapper(env))
+        def wrap(monitor: gym.Env) -> gym.Env:
+            assert isinstance(monitor, Monitor), "rl-zoo wraps the monitor with env_wrapper"
+            if under is not None:
+                monitor.env = under(monitor.env)  # between the env and its monitor, which has not stepped yet
+            env = monitor if env_wrapper is None else env_wrapper(monitor)
+            return env if over is None else over(env)
 
         self.env_wrapper = wrap
         try:
