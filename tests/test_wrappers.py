@@ -54,10 +54,8 @@ def test_train_env_wrapper_puts_the_wrappers_that_end_episodes_under_the_monitor
     assert split_episode_wrappers(None) == ([], [])
 
 
-def test_train_env_wrapper_cuts_the_training_envs_stalled_episodes_and_the_monitor_records_them(tmp_path):
-    # Pendulum's reward is below 0 at every step: each training episode stalls at 10 steps, where the evaluation
-    # env's runs to its 200-step limit. The training monitor records the 10-step episodes; the vec env marks them
-    # truncated, with their terminal observation, so the agent bootstraps from them.
+def experiment_with_train_env_wrapper(tmp_path, env_id: str, train_env_wrapper: list):
+    """A tiny HMFP entry for ``env_id`` with the given ``train_env_wrapper``, set up as every entry point sets it up."""
     entry = dict(
         n_timesteps=64,
         policy="MlpPolicy",
@@ -67,12 +65,22 @@ def test_train_env_wrapper_cuts_the_training_envs_stalled_episodes_and_the_monit
         learning_starts=0,
         buffer_size=1000,
         policy_kwargs="dict(net_arch=dict(pi=[8], vf=[8], qf=[8]))",
-        train_env_wrapper=[{"sb3_hmfp.wrappers.TruncateOnStall": {"window": 10, "min_return": 0.0}}],
+        train_env_wrapper=train_env_wrapper,
     )
     config = tmp_path / "hmfp.yml"
-    config.write_text(yaml.safe_dump({"Pendulum-v1": entry}))
-    experiment = experiment_manager(argparse.Namespace(), "hmfp", "Pendulum-v1", tmp_path, 64, 0, config=config)
+    config.write_text(yaml.safe_dump({env_id: entry}))
+    experiment = experiment_manager(argparse.Namespace(), "hmfp", env_id, tmp_path, 64, 0, config=config)
     setup(experiment)
+    return experiment
+
+
+def test_train_env_wrapper_cuts_the_training_envs_stalled_episodes_and_the_monitor_records_them(tmp_path):
+    # Pendulum's reward is below 0 at every step: each training episode stalls at 10 steps, where the evaluation
+    # env's runs to its 200-step limit. The training monitor records the 10-step episodes; the vec env marks them
+    # truncated, with their terminal observation, so the agent bootstraps from them.
+    experiment = experiment_with_train_env_wrapper(
+        tmp_path, "Pendulum-v1", [{"sb3_hmfp.wrappers.TruncateOnStall": {"window": 10, "min_return": 0.0}}]
+    )
     train_envs = experiment.create_envs(1, no_log=True)
     eval_env = experiment.create_envs(1, eval_env=True).envs[0]
 
@@ -88,21 +96,9 @@ def test_train_env_wrapper_cuts_the_training_envs_stalled_episodes_and_the_monit
 def test_train_env_wrapper_shapes_the_training_envs_and_never_the_evaluation_envs(tmp_path):
     # The lander, engines off, crashes: the env's -100 on the terminating step. The training env's agent sees the
     # floor; the evaluation env, and the training env's monitor under the wrapper, see the env's own reward.
-    entry = dict(
-        n_timesteps=64,
-        policy="MlpPolicy",
-        n_envs=1,
-        n_steps=64,
-        batch_size=64,
-        learning_starts=0,
-        buffer_size=1000,
-        policy_kwargs="dict(net_arch=dict(pi=[8], vf=[8], qf=[8]))",
-        train_env_wrapper=[{"sb3_hmfp.wrappers.TerminalRewardFloor": {"floor": -10.0}}],
+    experiment = experiment_with_train_env_wrapper(
+        tmp_path, "LunarLanderContinuous-v3", [{"sb3_hmfp.wrappers.TerminalRewardFloor": {"floor": -10.0}}]
     )
-    config = tmp_path / "hmfp.yml"
-    config.write_text(yaml.safe_dump({"LunarLanderContinuous-v3": entry}))
-    experiment = experiment_manager(argparse.Namespace(), "hmfp", "LunarLanderContinuous-v3", tmp_path, 64, 0, config=config)
-    setup(experiment)
     train_env = experiment.create_envs(1, no_log=True).envs[0]
     eval_env = experiment.create_envs(1, eval_env=True).envs[0]
 
