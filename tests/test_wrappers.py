@@ -3,9 +3,11 @@
 import argparse
 
 import numpy as np
+import pytest
 import yaml
 from envs import CounterEnv, counter_env
 
+from sb3_hmfp.checks import UsageError
 from sb3_hmfp.wrappers import TerminalRewardFloor, TruncateOnStall
 from sb3_hmfp.zoo.experiment import experiment_manager, setup, split_episode_wrappers
 
@@ -72,6 +74,13 @@ def experiment_with_train_env_wrapper(tmp_path, env_id: str, train_env_wrapper: 
     experiment = experiment_manager(argparse.Namespace(), "hmfp", env_id, tmp_path, 64, 0, config=config)
     setup(experiment)
     return experiment
+
+
+def test_train_env_wrapper_refuses_an_unknown_wrapper_and_bad_arguments_by_name(tmp_path):
+    with pytest.raises(UsageError, match="no wrapper 'sb3_hmfp.wrappers.TruncateOnStal'"):
+        split_episode_wrappers([{"sb3_hmfp.wrappers.TruncateOnStal": {"window": 5}}])
+    with pytest.raises(UsageError, match="train_env_wrapper: TruncateOnStall: window=0 must be at least 1 step"):
+        experiment_with_train_env_wrapper(tmp_path, "Pendulum-v1", [{"sb3_hmfp.wrappers.TruncateOnStall": {"window": 0}}])
 
 
 def test_train_env_wrapper_cuts_the_training_envs_stalled_episodes_and_the_monitor_records_them(tmp_path):

@@ -23,6 +23,7 @@ from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv
 
+from sb3_hmfp.checks import UsageError
 from sb3_hmfp.zoo.registration import preprocess_hmfp_schedules, register
 
 
@@ -40,7 +41,10 @@ def split_episode_wrappers(wrappers: Any) -> tuple[list, list]:
         name = next(iter(item)) if isinstance(item, dict) else item
         if isinstance(name, str):
             module, _, class_name = name.rpartition(".")
-            name = getattr(importlib.import_module(module), class_name)
+            try:
+                name = getattr(importlib.import_module(module), class_name)
+            except (ImportError, AttributeError, ValueError) as error:
+                raise UsageError(f"train_env_wrapper: no wrapper {name!r} ({error})") from None
         (under if getattr(name, "ends_episodes", False) else over).append(item)
     return over, under
 
@@ -111,7 +115,7 @@ class ZooExperiment(ExperimentManager):
 
     def _check_resumed_config(self, hyperparams: dict[str, Any], saved: dict[str, Any]) -> tuple[dict, dict]:
         """Refuse to resume a run with another config than the one its ``config.yml`` records (it would mix two)."""
-        from sb3_hmfp.checks import UsageError, changed_keys
+        from sb3_hmfp.checks import changed_keys
 
         path = pathlib.Path(self.params_path, "config.yml")
         if self.resume is None or not path.exists():
@@ -148,10 +152,13 @@ class ZooExperiment(ExperimentManager):
 
         def wrap(monitor: gym.Env) -> gym.Env:
             assert isinstance(monitor, Monitor), "rl-zoo wraps the monitor with env_wrapper"
-            if under is not None:
-                monitor.env = under(monitor.env)  # between the env and its monitor, which has not stepped yet
-            env = monitor if env_wrapper is None else env_wrapper(monitor)
-            return env if over is None else over(env)
+            try:
+                if under is not None:
+                    monitor.env = under(monitor.env)  # between the env and its monitor, which has not stepped yet
+                env = monitor if env_wrapper is None else env_wrapper(monitor)
+                return env if over is None else over(env)
+            except (TypeError, ValueError) as error:  # a wrapper's keyword arguments
+                raise UsageError(f"train_env_wrapper: {error}") from None
 
         self.env_wrapper = wrap
         try:
