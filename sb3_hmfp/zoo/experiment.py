@@ -7,7 +7,6 @@ rl-zoo's ``ExperimentManager`` with HMFP known, three of its traps closed and th
 """
 
 import argparse
-import importlib
 import os
 import pathlib
 import tempfile
@@ -17,7 +16,7 @@ from typing import Any
 import gymnasium as gym
 import yaml
 from rl_zoo3.exp_manager import ExperimentManager
-from rl_zoo3.utils import get_wrapper_class
+from rl_zoo3.utils import get_class_by_name, get_wrapper_class
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.monitor import Monitor
@@ -40,13 +39,20 @@ def split_episode_wrappers(wrappers: Any) -> tuple[list, list]:
     for item in [] if wrappers is None else wrappers if isinstance(wrappers, list) else [wrappers]:
         name = next(iter(item)) if isinstance(item, dict) else item
         if isinstance(name, str):
-            module, _, class_name = name.rpartition(".")
             try:
-                name = getattr(importlib.import_module(module), class_name)
+                name = get_class_by_name(name)
             except (ImportError, AttributeError, ValueError) as error:
                 raise UsageError(f"train_env_wrapper: no wrapper {name!r} ({error})") from None
         (under if getattr(name, "ends_episodes", False) else over).append(item)
     return over, under
+
+
+def train_wrapped(wrapper: Callable[[gym.Env], gym.Env], env: gym.Env) -> gym.Env:
+    """``wrapper(env)``, with bad keyword arguments of a ``train_env_wrapper`` refused in one line (a ``UsageError``)."""
+    try:
+        return wrapper(env)
+    except (TypeError, ValueError) as error:
+        raise UsageError(f"train_env_wrapper: {error}") from None
 
 
 class ZooExperiment(ExperimentManager):
@@ -152,13 +158,10 @@ class ZooExperiment(ExperimentManager):
 
         def wrap(monitor: gym.Env) -> gym.Env:
             assert isinstance(monitor, Monitor), "rl-zoo wraps the monitor with env_wrapper"
-            try:
-                if under is not None:
-                    monitor.env = under(monitor.env)  # between the env and its monitor, which has not stepped yet
-                env = monitor if env_wrapper is None else env_wrapper(monitor)
-                return env if over is None else over(env)
-            except (TypeError, ValueError) as error:  # a wrapper's keyword arguments
-                raise UsageError(f"train_env_wrapper: {error}") from None
+            if under is not None:
+                monitor.env = train_wrapped(under, monitor.env)  # between the env and its monitor, not stepped yet
+            env = monitor if env_wrapper is None else env_wrapper(monitor)
+            return env if over is None else train_wrapped(over, env)
 
         self.env_wrapper = wrap
         try:
