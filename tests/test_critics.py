@@ -55,14 +55,18 @@ def quantile_model(**kwargs) -> HMFP:
     return filled_model(n_critics=2, **kwargs)
 
 
-def test_quantile_critic_target_pools_the_networks_quantiles_and_drops_the_highest(monkeypatch):
-    model = quantile_model(top_quantiles_to_drop_per_net=2, gamma=0.9)
+@pytest.mark.parametrize(
+    "drop, kept",
+    # Network 0's quantiles 0..4, network 1's 10..14, pooled and sorted: dropping 2 per network drops the 2 x 2 = 4
+    # highest of the pool (11, 12, 13, 14); dropping none (the Hardcore entry's) keeps all 10.
+    [(2, [0.0, 1.0, 2.0, 3.0, 4.0, 10.0]), (0, [0.0, 1.0, 2.0, 3.0, 4.0, 10.0, 11.0, 12.0, 13.0, 14.0])],
+)
+def test_quantile_critic_target_pools_the_networks_quantiles_and_drops_the_highest(monkeypatch, drop, kept):
+    model = quantile_model(top_quantiles_to_drop_per_net=drop, gamma=0.9)
     batch = model.replay_buffer.sample(4)
-    # Network 0's quantiles 0..4, network 1's 10..14: pooled and sorted, the 2 x 2 = 4 highest of the pool (11, 12,
-    # 13, 14) are dropped, so 0, 1, 2, 3, 4, 10 remain.
     next_quantiles = th.stack([th.arange(5.0), th.arange(10.0, 15.0)]).expand(4, 2, 5)
     monkeypatch.setattr(model.policy.critic_target, "forward", lambda obs, actions: next_quantiles)
-    kept = th.tensor([0.0, 1.0, 2.0, 3.0, 4.0, 10.0]).expand(4, 6)
+    kept = th.tensor(kept).expand(4, len(kept))
     target = batch.rewards + (1 - batch.dones) * 0.9 * kept
     with th.no_grad():
         current = model.policy.critic(batch.observations, batch.actions)
