@@ -52,11 +52,14 @@ Pendulum-v1:
   off_policy_batch_size: 128
 
 # Hand-set, not swept: walker values (384 updates of 256, 5 PPO epochs, tau 0.005) with a 1M buffer, rl-zoo's PPO
-# Hardcore entropy (0.001), TQC's distributional critic (25 quantiles a network, the 2 highest of each dropped from
-# the target) and acting with a Polyak average of the policy (averaged_policy_tau 0.1); 3 seeds at 1M:
-# benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy (IQM 72.7 [41.3, 91.8]; with the last
-# weights: benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic, IQM 66.0 [52.6, 87.3]; with TD3's critic:
-# benchmarks/results/archive/BipedalWalkerHardcore-v3-td3-critic, best model -26.1 at 2.0M).
+# Hardcore entropy (0.001), TQC's distributional critic (25 quantiles a network, none dropped from the target) and
+# acting with a Polyak average of the policy (averaged_policy_tau 0.1); 3 seeds at 1M:
+# benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy-drop-0 (IQM 128.0 [84.3, 206.8]; best
+# models 11.7, 115.5, 235.6: 2 of 3 seeds >= +100).
+# With TQC's 2 quantiles dropped per network: benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy
+# (IQM 72.7 [41.3, 91.8]); with 1: benchmarks/results/archive/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy-drop-1
+# (IQM 87.6 [73.0, 98.3]); with TD3's critic: benchmarks/results/archive/BipedalWalkerHardcore-v3-td3-critic (best
+# model -26.1 at 2.0M).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -81,7 +84,7 @@ BipedalWalkerHardcore-v3:
   target_policy_noise: 0.2
   target_noise_clip: 0.5
   tau: 0.005
-  top_quantiles_to_drop_per_net: 2
+  top_quantiles_to_drop_per_net: 0
   averaged_policy_tau: 0.1
   policy_kwargs: "dict(log_std_init=-0.5, n_quantiles=25, net_arch=dict(pi=[128, 128], vf=[128, 128], qf=[256, 256]))"
 

@@ -2,10 +2,10 @@
 # distributional critic (benchmarks/configs/hardcore_quantile_critic.yml) with one change: the deployed policy, which
 # every evaluation and the best model act with, is a Polyak average of the policy's weights stepped by 0.1 after each
 # rollout's updates (averaged_policy_tau, the shipped walker's). Rollouts and updates are the policy's own, so the
-# training is the config's. The values of hmfp.yml's Hardcore entry. Run at 1M steps by the benchmark commands in
-# benchmarks/NOTES.md under that question and "Does acting with the averaged policy lift the Hardcore entry on all
-# three seeds?", 3 seeds: benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy (IQM 72.7
-# [41.3, 91.8]).
+# training is the config's. hmfp.yml's Hardcore entry with TQC's 2 quantiles dropped per network in place of none.
+# Run at 1M steps by the benchmark commands in benchmarks/NOTES.md under that question and "Does acting with the
+# averaged policy lift the Hardcore entry on all three seeds?", 3 seeds:
+# benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy (IQM 72.7 [41.3, 91.8]).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7
   policy: 'MlpPolicy'

@@ -1,5 +1,5 @@
-# Does acting at half the env's rate carry HMFP's Hardcore walker past the obstacles it stands at? The shipped
-# Hardcore entry (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, hmfp.yml's values) with one
+# Does acting at half the env's rate carry HMFP's Hardcore walker past the obstacles it stands at? The Hardcore
+# config (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, 2 quantiles dropped) with one
 # change: env_wrapper rl_zoo3.wrappers.FrameSkip (skip 2), on the training and the evaluation envs alike, holds each
 # action for 2 env steps and sums their rewards, under the same 2000-step time limit. The rewards are the env's
 # own; SB3 counts one step per action, so a budget of 1M env steps is n_timesteps 500k (evaluations every 50k

@@ -1,8 +1,10 @@
 # Does a quantile critic with no dropped quantiles carry HMFP's Hardcore walker past the obstacles it stands at? The
 # less pessimistic Hardcore config (benchmarks/configs/hardcore_quantile_critic_averaged_policy_drop_1.yml) with one
 # change: the critic's target keeps all 25 quantiles of each network (top_quantiles_to_drop_per_net: 0; that config's
-# 1, the shipped entry's and TQC's 2), so no truncation holds the target down. Run at 1M steps by the benchmark
-# command in benchmarks/NOTES.md under that question.
+# 1, TQC's 2), so no truncation holds the target down. The values of hmfp.yml's Hardcore entry. Run at 1M steps by
+# the benchmark commands in benchmarks/NOTES.md under that question and "Does the quantile critic with no dropped
+# quantiles hold on the Hardcore entry's third seed?", 3 seeds:
+# benchmarks/results/BipedalWalkerHardcore-v3-quantile-critic-averaged-policy-drop-0 (IQM 128.0 [84.3, 206.8]).
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7
   policy: 'MlpPolicy'

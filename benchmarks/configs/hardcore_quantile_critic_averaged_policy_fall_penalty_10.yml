@@ -1,6 +1,6 @@
 # Does a fall that costs -10 in place of -100 carry HMFP's Hardcore walker past the obstacles it stands at? A reward
-# shaping, opt-in, never the headline: the Hardcore entry (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml,
-# hmfp.yml's values) with one change, train_env_wrapper's TerminalRewardFloor, which raises the reward of a
+# shaping, opt-in, never the headline: the Hardcore config (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml,
+# 2 quantiles dropped) with one change, train_env_wrapper's TerminalRewardFloor, which raises the reward of a
 # terminating step (the fall's -100) to -10 on the training envs only. Every evaluation, the best model and the
 # training episodes' recorded returns are the env's own reward. Run at 1M steps by the benchmark command in
 # benchmarks/NOTES.md under that question, seeds 1 and 2: +265.2 and +257.6 on the env's own reward, against the

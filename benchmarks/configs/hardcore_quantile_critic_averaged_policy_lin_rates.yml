@@ -1,5 +1,5 @@
 # Do the policy's learning rates, decayed to 0, hold HMFP's Hardcore walker at its best by 1M steps? The Hardcore
-# entry (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, hmfp.yml's values) with one change: PPO's
+# config (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, 2 quantiles dropped) with one change: PPO's
 # rate and the DPG actor step's rate fall linearly to 0 over the run (learning_rate lin_3e-4, actor_learning_rate
 # lin_1e-4, rl-zoo's lin_ schedules, as in the walker's "Do learning rates decayed to 0 keep the walker's gait to
 # the end?"). The critic's rate stays constant. Run at 1M steps by the benchmark command in benchmarks/NOTES.md
