@@ -1,7 +1,7 @@
 # Does a less pessimistic quantile critic carry HMFP's Hardcore walker past the obstacles it stands at? The Hardcore
-# config (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, 2 quantiles dropped) with one change: the critic's
-# target drops the top 1 of each network's 25 quantiles (top_quantiles_to_drop_per_net: 1; that config's, and TQC's,
-# 2). Run at 1M steps by the benchmark command in benchmarks/NOTES.md under that question.
+# config (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, 2 quantiles dropped) with one change: the
+# critic's target drops the top 1 of each network's 25 quantiles (top_quantiles_to_drop_per_net: 1; that config's,
+# and TQC's, 2). Run at 1M steps by the benchmark command in benchmarks/NOTES.md under that question.
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7
   policy: 'MlpPolicy'

@@ -1,8 +1,8 @@
 # Do more tries at the obstacles, with the env's own reward, carry HMFP's Hardcore walker past them? The Hardcore
-# config (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, 2 quantiles dropped) with one change: a training episode
-# whose last 300 rewards sum below 0 (a walker standing at an obstacle) is truncated there, bootstrapped, not
-# terminated (train_env_wrapper: sb3_hmfp.wrappers.TruncateOnStall, under the training envs' monitor). The rewards are
-# the env's own; evaluations run the env's full episodes. Run at 1M steps by the benchmark command in
+# config (benchmarks/configs/hardcore_quantile_critic_averaged_policy.yml, 2 quantiles dropped) with one change: a
+# training episode whose last 300 rewards sum below 0 (a walker standing at an obstacle) is truncated there,
+# bootstrapped, not terminated (train_env_wrapper: sb3_hmfp.wrappers.TruncateOnStall, under the training envs'
+# monitor). The rewards are the env's own; evaluations run the env's full episodes. Run at 1M steps by the benchmark command in
 # benchmarks/NOTES.md under that question.
 BipedalWalkerHardcore-v3:
   n_timesteps: !!float 1e7
